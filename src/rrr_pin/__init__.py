@@ -1,0 +1,31 @@
+"""rrr_pin: the 3-RRR planar parallel manipulator with Pinocchio.
+
+>>> import rrr_pin
+>>> robot = rrr_pin.Robot.from_profile("paper")
+>>> robot.inverse_kinematics([0.21, 0.21, 0.0]).round(4)
+array([ 0.2379,  1.7597, -2.4789])
+"""
+
+from .errors import (
+    ForwardKinematicsError,
+    InvalidInput,
+    RrrPinError,
+    SingularConfiguration,
+    UnreachablePose,
+)
+from .params import LinkParams, PlatformParams, RobotParams, profile
+from .robot import Robot
+
+__all__ = [
+    "ForwardKinematicsError",
+    "InvalidInput",
+    "LinkParams",
+    "PlatformParams",
+    "Robot",
+    "RobotParams",
+    "RrrPinError",
+    "SingularConfiguration",
+    "UnreachablePose",
+    "profile",
+]
+__version__ = "0.1.0"

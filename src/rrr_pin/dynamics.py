@@ -1,0 +1,83 @@
+"""Reduced dynamics on the independent (actuated) coordinates, projected through W.
+
+For a tree with equations M(q) q-ddot + nle(q, q-dot) = tau and closures giving
+q-dot = W q-dot_a (see `closure`), the virtual-work projection gives paper eq. (5):
+
+.. math::
+
+    \\hat M \\ddot q_a + \\hat h = \\tau_a, \\qquad \\hat M = W^T M W, \\qquad
+    \\hat h = \\hat C \\dot q_a + \\hat N = W^T (M \\dot W \\dot q_a + nle(q, W \\dot q_a)),
+
+with M from CRBA and nle from RNEA at zero acceleration on the open tree, and
+Ĉ = Wᵀ M Ẇ + Wᵀ C W (C: Pinocchio's Coriolis matrix), N̂ = Wᵀ g(q). Units: [kg m^2] and
+[N m] for revolute coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .closure import ClosureSystem
+
+
+def _symmetric_crba(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    M = pin.crba(model, data, q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+class ReducedDynamics:
+    """Dynamics of `closures.model` restricted to the closure manifold.
+
+    All methods take an assembled configuration q (Phi(q) = 0, Pinocchio order) and the
+    independent velocities v_a; they return arrays over the independent coordinates.
+    """
+
+    def __init__(self, closures: ClosureSystem):
+        self.closures = closures
+        self.model = closures.model
+        self.data = self.model.createData()
+
+    def full_velocity(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
+        """Return q-dot = W v_a (nv,)."""
+        return self.closures.projection(q) @ v_a
+
+    def terms(self, q: np.ndarray, v_a: np.ndarray):
+        """Return (M_hat, h_hat, W, W_dot_v_a) at (q, v_a)."""
+        W, v, drift = self.closures.projection_and_drift(q, v_a)
+        M = _symmetric_crba(self.model, self.data, q)
+        nle = pin.nonLinearEffects(self.model, self.data, q, v)
+        return W.T @ M @ W, W.T @ (M @ drift + nle), W, drift
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Return M_hat = W^T M W."""
+        W = self.closures.projection(q)
+        return W.T @ _symmetric_crba(self.model, self.data, q) @ W
+
+    def bias(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
+        """Return h_hat = C_hat v_a + N_hat."""
+        return self.terms(q, v_a)[1]
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Return N_hat = W^T g(q), the gravity torque."""
+        W = self.closures.projection(q)
+        return W.T @ pin.computeGeneralizedGravity(self.model, self.data, q)
+
+    def coriolis_matrix(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
+        """Return C_hat = W^T M W-dot + W^T C W, with C_hat v_a + N_hat = h_hat."""
+        W = self.closures.projection(q)
+        v = W @ v_a
+        W_dot = self.closures.projection_derivative(q, v)
+        M = _symmetric_crba(self.model, self.data, q)
+        C = pin.computeCoriolisMatrix(self.model, self.data, q, v)
+        return W.T @ M @ W_dot + W.T @ C @ W
+
+    def forward(self, q: np.ndarray, v_a: np.ndarray, tau_a: np.ndarray) -> np.ndarray:
+        """Return v_a-dot = M_hat^-1 (tau_a - h_hat)."""
+        M_hat, h_hat, _, _ = self.terms(q, v_a)
+        return np.linalg.solve(M_hat, tau_a - h_hat)
+
+    def inverse(self, q: np.ndarray, v_a: np.ndarray, a_a: np.ndarray) -> np.ndarray:
+        """Return tau_a = M_hat a_a + h_hat."""
+        M_hat, h_hat, _, _ = self.terms(q, v_a)
+        return M_hat @ a_a + h_hat

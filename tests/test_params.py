@@ -1,0 +1,70 @@
+import math
+
+import pytest
+
+from rrr_pin import LinkParams, PlatformParams, RobotParams, profile
+
+
+def test_paper_profile_is_table_1():
+    p = profile("paper")
+    assert (p.base_side, p.active.length, p.distal.length) == (0.5, 0.25, 0.1667)
+    assert (p.active.mass, p.distal.mass, p.platform.mass) == (0.468, 0.312, 0.234)
+    assert p.platform.inertia_z == pytest.approx(p.platform.mass * 0.125**2 / 2, rel=1e-4)
+    # the links are uniform rods: I_z = m l^2 / 12 (Table 1 to its printed precision)
+    for link in (p.active, p.distal):
+        assert link.inertia_z == pytest.approx(link.mass * link.length**2 / 12, rel=1e-3)
+
+
+def test_prototype_is_geometrically_similar_at_0_7():
+    paper, proto = profile("paper"), profile("prototype")
+    assert proto.base_side == pytest.approx(0.35)
+    assert proto.active.length == pytest.approx(0.7 * paper.active.length)
+    assert proto.platform.mass == pytest.approx(0.343 * paper.platform.mass)
+    assert proto.distal.inertia_z == pytest.approx(0.7**5 * paper.distal.inertia_z)
+    # P1 of the servo experiment is the prototype base centroid
+    assert proto.base_joints.mean(axis=0) == pytest.approx([0.175, 0.175 / math.sqrt(3)])
+
+
+@pytest.mark.parametrize(
+    ("build", "match"),
+    [
+        (lambda: LinkParams(-0.1, 1.0, 1.0), r"link\.length must be finite, positive"),
+        (lambda: LinkParams(0.1, float("nan"), 1.0), r"link\.mass"),
+        (lambda: PlatformParams(0.1, 1.0, 0.0), r"platform\.inertia_z"),
+        (lambda: RobotParams(base_side=0.0), r"base_side"),
+        (lambda: RobotParams(working_mode=(1, 0, 1)), r"working_mode must be three values"),
+        (lambda: RobotParams(gravity=(0, 0)), r"gravity must be three finite"),
+        (lambda: RobotParams(platform=PlatformParams(0.4, 1, 1)), r"below base_side/sqrt\(3\)"),
+        (lambda: profile("huge"), r"unknown profile 'huge'; allowed: paper, prototype"),
+        (lambda: RobotParams().scaled(0), r"factor"),
+        (lambda: RobotParams().with_inertia_error(-1.5), r"> -1"),
+    ],
+)
+def test_invalid_params_name_field_and_range(build, match):
+    with pytest.raises(ValueError, match=match):
+        build()
+
+
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_save_load_round_trip(tmp_path, suffix):
+    params = profile("prototype").with_inertia_error(0.2)
+    path = tmp_path / f"p{suffix}"
+    params.save(path)
+    assert RobotParams.load(path) == params
+
+
+def test_load_rejects_bad_files(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("base_side = [")
+    with pytest.raises(ValueError, match="not a valid params file"):
+        RobotParams.load(bad)
+    extra = tmp_path / "extra.json"
+    extra.write_text('{"base_side": 0.5, "colour": "red"}')
+    with pytest.raises(ValueError, match=r"unknown params field\(s\) \['colour'\]"):
+        RobotParams.load(extra)
+    partial = tmp_path / "partial.json"
+    partial.write_text('{"active": {"length": 0.2}}')
+    with pytest.raises(ValueError, match=r"params\.active needs exactly the fields"):
+        RobotParams.load(partial)
+    with pytest.raises(ValueError, match=r"\.toml or \.json"):
+        RobotParams.load(tmp_path / "p.yaml")

@@ -1,0 +1,73 @@
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rrr_pin import Robot, profile
+from rrr_pin.cli import main
+from rrr_pin.urdf import read_closures, urdf_string
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("name", ["paper", "prototype"])
+def test_committed_urdf_equals_generator(name):
+    assert (ROOT / "urdf" / f"rrr_{name}.urdf").read_text() == urdf_string(profile(name))
+
+
+def test_cli_writes_the_same_urdf(tmp_path):
+    out = tmp_path / "r.urdf"
+    assert main(["urdf", "--profile", "paper", "-o", str(out)]) == 0
+    assert out.read_text() == urdf_string(profile("paper"))
+
+
+def test_pinocchio_loads_urdf_file_with_tree_inertias():
+    model, collision, visual = pin.buildModelsFromUrdf(str(ROOT / "urdf" / "rrr_paper.urdf"))
+    assert (model.nq, model.nv, model.njoints - 1) == (9, 9, 9)
+    assert len(visual.geometryObjects) == len(collision.geometryObjects) == 10
+    p = profile("paper")
+    total = sum(inertia.mass for inertia in model.inertias)
+    assert total == pytest.approx(3 * (p.active.mass + p.distal.mass) + p.platform.mass)
+    for frame in ("tip_1", "tip_2", "tip_3", "vertex_1", "vertex_2", "vertex_3"):
+        assert model.existFrame(frame)
+
+
+def test_closures_are_declared_in_the_urdf():
+    closures = read_closures(urdf_string(profile("paper")))
+    assert [(c.frame1, c.frame2, c.axes) for c in closures] == [
+        (f"tip_{i}", f"vertex_{i}", ("x", "y")) for i in (1, 2, 3)
+    ]
+
+
+def test_yourdfpy_loads_and_validates():
+    yourdfpy = pytest.importorskip("yourdfpy")
+    urdf = yourdfpy.URDF.load(str(ROOT / "urdf" / "rrr_paper.urdf"))
+    assert urdf.validate()
+    assert len(urdf.actuated_joint_names) == 9
+
+
+def test_yourdfpy_forward_kinematics_agrees_with_pinocchio():
+    yourdfpy = pytest.importorskip("yourdfpy")
+    robot = Robot.from_profile("paper")
+    pose = np.array([0.22, 0.2, 0.1])
+    q = robot.configuration(robot.inverse_kinematics(pose), pose)
+    urdf = yourdfpy.URDF.load(str(ROOT / "urdf" / "rrr_paper.urdf"))
+    urdf.update_cfg(
+        {
+            robot.model.names[j]: q[robot.model.joints[j].idx_q]
+            for j in range(1, robot.model.njoints)
+        }
+    )
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    for i in (1, 2, 3):
+        for frame in (f"tip_{i}", f"vertex_{i}"):
+            expected = robot.data.oMf[robot.model.getFrameId(frame)].translation
+            assert urdf.get_transform(frame)[:3, 3] == pytest.approx(expected, abs=1e-12)
+
+
+def test_mujoco_compiles_urdf():
+    mujoco = pytest.importorskip("mujoco")
+    model = mujoco.MjModel.from_xml_path(str(ROOT / "urdf" / "rrr_paper.urdf"))
+    assert model.njnt == 9
+    assert model.body_mass.sum() == pytest.approx(3 * (0.468 + 0.312) + 0.234, abs=1e-6)
