@@ -49,12 +49,16 @@ def base_joints(params: RobotParams) -> np.ndarray:
 
 def platform_vertices(params: RobotParams, pose) -> np.ndarray:
     """Return the platform vertices B_i in the world frame, shape (3, 2) [m]."""
-    x, y, phi = as_vector("pose", pose, 3)
-    c, s = math.cos(phi), math.sin(phi)
+    return platform_vertices_batch(params, as_vector("pose", pose, 3)[None])[0]
+
+
+def platform_vertices_batch(params: RobotParams, poses: np.ndarray) -> np.ndarray:
+    """Return the platform vertices for poses (N, 3): shape (N, 3, 2) [m]."""
+    x, y, phi = poses[:, 0, None], poses[:, 1, None], poses[:, 2, None]
+    c, s = np.cos(phi), np.sin(phi)
     local = params.platform.circumradius * _VERTEX_DIRECTIONS
-    return np.column_stack(
-        (x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1])
-    )
+    return np.stack((x + c * local[:, 0] - s * local[:, 1],
+                     y + s * local[:, 0] + c * local[:, 1]), -1)
 
 
 def elbows(params: RobotParams, q_active) -> np.ndarray:
@@ -79,17 +83,22 @@ def inverse_kinematics(params: RobotParams, pose) -> np.ndarray:
     Raises:
         UnreachablePose: a limb cannot span |A_i B_i|; names the limb and the interval.
     """
-    pose = as_vector("pose", pose, 3)
+    return inverse_kinematics_batch(params, as_vector("pose", pose, 3)[None])[0]
+
+
+def inverse_kinematics_batch(params: RobotParams, poses: np.ndarray) -> np.ndarray:
+    """Return theta (N, 3) [rad] for finite poses (N, 3); see `inverse_kinematics`."""
     l1, l2 = params.active.length, params.distal.length
     lo, hi = params.reach
-    d = platform_vertices(params, pose) - params.base_joints
-    rho = np.hypot(d[:, 0], d[:, 1])
-    for i in range(3):
-        if not lo - _REACH_SLACK <= rho[i] <= hi + _REACH_SLACK or rho[i] == 0.0:
-            raise UnreachablePose(pose, i + 1, rho[i], (lo, hi))
+    d = platform_vertices_batch(params, poses) - params.base_joints
+    rho = np.hypot(d[..., 0], d[..., 1])
+    bad = (rho < lo - _REACH_SLACK) | (rho > hi + _REACH_SLACK) | (rho == 0.0)
+    if np.any(bad):
+        n, i = np.argwhere(bad)[0]
+        raise UnreachablePose(poses[n], i + 1, rho[n, i], (lo, hi))
     cos_alpha = np.clip((l1 * l1 + rho * rho - l2 * l2) / (2 * l1 * rho), -1.0, 1.0)
     mode = np.asarray(params.working_mode, dtype=float)
-    return _wrap(np.arctan2(d[:, 1], d[:, 0]) - mode * np.arccos(cos_alpha))
+    return _wrap(np.arctan2(d[..., 1], d[..., 0]) - mode * np.arccos(cos_alpha))
 
 
 def passive_angles(params: RobotParams, q_active, pose) -> np.ndarray:

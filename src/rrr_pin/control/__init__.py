@@ -1,0 +1,11 @@
+"""Tracking controllers of the paper, all sharing the `Controller` protocol."""
+
+from .base import Controller
+from .ctc import ComputedTorque
+from .nn_gain import NeuralGainTuning
+from .smc import HybridSlidingMode
+
+CONTROLLERS = {"ctc": ComputedTorque, "smc": HybridSlidingMode, "nn": NeuralGainTuning}
+"""Controller classes by their CLI name."""
+
+__all__ = ["CONTROLLERS", "ComputedTorque", "Controller", "HybridSlidingMode", "NeuralGainTuning"]

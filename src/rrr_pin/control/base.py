@@ -1,0 +1,68 @@
+"""The controller protocol shared by CTC, hybrid SMC and the NN gain-tuned controller."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InvalidInput
+
+
+def diagonal_gain(name: str, value, allow_zero: bool = False) -> np.ndarray:
+    """Return a gain as a fresh (3,) array (a scalar is repeated), validated finite > 0."""
+    try:
+        gain = np.array(np.broadcast_to(np.asarray(value, dtype=float), (3,)))
+    except (TypeError, ValueError):
+        raise InvalidInput(name, value, "a finite scalar or 3 finite values") from None
+    if not np.all(np.isfinite(gain)):
+        raise InvalidInput(name, value, "a finite scalar or 3 finite values")
+    if np.any(gain < 0) or (not allow_zero and np.any(gain == 0)):
+        raise InvalidInput(name, value, "positive values" if not allow_zero else ">= 0")
+    return gain
+
+
+class Controller:
+    """A joint-space tracking controller built on the model it believes in.
+
+    Subclasses implement `_command`; `compute` is the call the simulator makes once per
+    control step (or at every integration stage in continuous mode), and `update` runs once
+    per control step after it, for controllers that adapt (the NN tuner).
+
+    Attributes:
+        model: the `Robot` whose M_hat and h_hat the law uses (may differ from the plant).
+        name: short label for reports ("ctc", "smc", "nn").
+    """
+
+    name = "controller"
+
+    def __init__(self, model):
+        self.model = model
+        self._pose = model.params.nominal_pose
+
+    def reset(self, pose=None) -> None:
+        """Forget internal state; `pose` is the warm start of the model's FK [m, m, rad]."""
+        self._pose = self.model.params.nominal_pose if pose is None else np.array(pose, float)
+
+    def terms(self, q_active, dq_active):
+        """Return the model's (M_hat, h_hat) at the measured state, warm-started FK."""
+        M_hat, h_hat, self._pose = self.model.terms(q_active, dq_active, self._pose)
+        return M_hat, h_hat
+
+    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d) -> np.ndarray:
+        """Return the actuator torques (3,) [N m] for the measured state (q_active [rad],
+        dq_active [rad/s]) and the reference (q_d [rad], dq_d [rad/s], ddq_d [rad/s^2])."""
+        e = q_d - q_active
+        de = dq_d - dq_active
+        M_hat, h_hat = self.terms(q_active, dq_active)
+        return M_hat @ self._command(e, de, ddq_d) + h_hat
+
+    def _command(self, e, de, ddq_d) -> np.ndarray:
+        """Return the commanded joint acceleration q'' [rad/s^2]."""
+        raise NotImplementedError
+
+    def update(self, q_active, dq_active, q_d, dq_d, dt: float) -> None:
+        """Adapt internal gains after a control step of `dt` [s]; default: nothing."""
+
+    @property
+    def gains(self) -> dict[str, np.ndarray]:
+        """Current gains by name, each (3,) (copies)."""
+        return {}

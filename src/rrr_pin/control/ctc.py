@@ -1,0 +1,37 @@
+"""Computed-torque control, paper eq. (9)."""
+
+from __future__ import annotations
+
+from .base import Controller, diagonal_gain
+
+
+class ComputedTorque(Controller):
+    """Computed torque with a PD outer loop.
+
+    .. math::
+
+        \\tau = \\hat M (\\ddot q_d + K_p e + K_v \\dot e) + \\hat h, \\qquad e = q_d - q_a
+
+    (h_hat = C_hat dq_a + N_hat; N_hat is zero in the horizontal mounting, and keeping it
+    makes the law exact when the robot is mounted vertically). With the exact model the
+    error obeys e'' + K_v e' + K_p e = 0 (paper eq. 22).
+
+    Args:
+        model: the `Robot` the law believes in.
+        kp: proportional gain [1/s^2], scalar or (3,); paper 1000.
+        kv: derivative gain [1/s], scalar or (3,); paper 63.25 (critical damping 2 sqrt(kp)).
+    """
+
+    name = "ctc"
+
+    def __init__(self, model, kp=1000.0, kv=63.25):
+        super().__init__(model)
+        self.kp = diagonal_gain("kp", kp)
+        self.kv = diagonal_gain("kv", kv)
+
+    def _command(self, e, de, ddq_d):
+        return ddq_d + self.kp * e + self.kv * de
+
+    @property
+    def gains(self):
+        return {"kp": self.kp.copy(), "kv": self.kv.copy()}

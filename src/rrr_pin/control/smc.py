@@ -1,0 +1,53 @@
+"""Hybrid PD + sliding-mode control with a saturation boundary layer, paper eqs. (10)-(12)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Controller, diagonal_gain
+
+
+def saturation(s: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Return sat(s / psi): s/psi inside the boundary layer |s| <= psi, sign(s) outside."""
+    return np.clip(s / psi, -1.0, 1.0)
+
+
+class HybridSlidingMode(Controller):
+    """Computed torque plus a sliding-mode term.
+
+    .. math::
+
+        s = \\dot e + \\lambda e, \\qquad
+        \\tau = \\hat M \\ddot q_d + \\hat h + \\hat M (K_p e + K_v \\dot e + K_s\\,
+            \\mathrm{sat}(s / \\psi))
+
+    Reading of the paper: its eq. (10) writes s with mixed signs; we use s = e' + lambda e
+    with e = q_d - q_a, so that the switching term acts with the PD term (both push the
+    error to zero). The paper gives no K_p, K_v for this law; the CTC gains are used.
+
+    Args:
+        model: the `Robot` the law believes in.
+        kp, kv: PD gains [1/s^2], [1/s] (paper CTC values 1000, 63.25).
+        lam: sliding-surface slope lambda [1/s] (paper 10).
+        ks: switching gains [rad/s^2] (paper diag(100, 50, 25)).
+        psi: boundary-layer widths [rad/s] (paper diag(0.08, 0.06, 0.02)).
+    """
+
+    name = "smc"
+
+    def __init__(self, model, kp=1000.0, kv=63.25, lam=10.0, ks=(100.0, 50.0, 25.0),
+                 psi=(0.08, 0.06, 0.02)):
+        super().__init__(model)
+        self.kp = diagonal_gain("kp", kp)
+        self.kv = diagonal_gain("kv", kv)
+        self.lam = diagonal_gain("lam", lam)
+        self.ks = diagonal_gain("ks", ks)
+        self.psi = diagonal_gain("psi", psi)
+
+    def _command(self, e, de, ddq_d):
+        s = de + self.lam * e
+        return ddq_d + self.kp * e + self.kv * de + self.ks * saturation(s, self.psi)
+
+    @property
+    def gains(self):
+        return {"kp": self.kp.copy(), "kv": self.kv.copy()}

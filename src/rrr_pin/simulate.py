@@ -1,0 +1,269 @@
+"""Closed-loop simulation: a plant `Robot`, a controller at a fixed rate, disturbances.
+
+The controller runs every 1/control_rate seconds and its torque is held (zero-order hold)
+while the plant's reduced dynamics M_hat q'' + h_hat = tau + D(t) are integrated with RK4 in
+`substeps` equal steps. With ``zero_order_hold=False`` the control law is instead evaluated
+at every RK4 stage (a continuous-time controller), which is what the closed-form CTC error
+dynamics describe. Disturbances D(t) act at the actuated joints and are held per control step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from .errors import (
+    ForwardKinematicsError,
+    InvalidInput,
+    RrrPinError,
+    SingularConfiguration,
+    as_vector,
+)
+from .trajectory import sample, time_grid
+
+
+class SimulationError(RrrPinError, RuntimeError):
+    """The simulation could not go on (state diverged, torque limit exceeded).
+
+    Attributes:
+        time: simulated time of the failure [s].
+        reason: short machine-readable reason ("diverged", "torque_limit").
+    """
+
+    def __init__(self, message: str, time: float, reason: str):
+        self.time = float(time)
+        self.reason = reason
+        super().__init__(f"{message} at t = {time:.4f} s")
+
+
+@dataclass(frozen=True)
+class GaussianDisturbance:
+    """White Gaussian torque noise, clipped to |D| <= limit, redrawn every control step.
+
+    Attributes:
+        std: standard deviation [N m]. limit: clip bound [N m] (paper: 1 N m).
+    """
+
+    std: float = 1.0 / 3.0
+    limit: float = 1.0
+    name = "gaussian"
+
+    def sequence(self, times: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        return np.clip(rng.normal(0.0, self.std, (len(times), 3)), -self.limit, self.limit)
+
+
+@dataclass(frozen=True)
+class ConstantDisturbance:
+    """A constant torque at each actuated joint [N m]."""
+
+    value: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    name = "constant"
+
+    def sequence(self, times, rng):
+        return np.tile(np.asarray(self.value, dtype=float), (len(times), 1))
+
+
+@dataclass(frozen=True)
+class SinusoidalDisturbance:
+    """amplitude sin(2 pi frequency t + phase) per joint: [N m], [Hz], [rad]."""
+
+    amplitude: tuple[float, float, float] = (0.5, 0.5, 0.5)
+    frequency: float = 1.0
+    phase: tuple[float, float, float] = (0.0, 2.0944, 4.1888)
+    name = "sinusoidal"
+
+    def sequence(self, times, rng):
+        angle = 2 * math.pi * self.frequency * np.asarray(times)[:, None] + np.asarray(self.phase)
+        return np.asarray(self.amplitude) * np.sin(angle)
+
+
+DISTURBANCES = {"none": None, "gaussian": GaussianDisturbance(),
+                "constant": ConstantDisturbance(), "sinusoidal": SinusoidalDisturbance()}
+"""Disturbance models by their CLI name."""
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Sampled closed-loop run; arrays are (N,) or (N, 3), one row per control instant.
+
+    Attributes:
+        time [s]; q_a, dq_a: plant state [rad, rad/s]; q_d, dq_d: reference; pose,
+        pose_desired: actual and desired platform pose [m, m, rad]; tau: commanded torque
+        [N m]; disturbance [N m]; gains: name -> (N, 3); step_time: controller compute time
+        per step [s]; info: scenario description (controller, profile, seed, rates, ...).
+    """
+
+    time: np.ndarray
+    q_a: np.ndarray
+    dq_a: np.ndarray
+    q_d: np.ndarray
+    dq_d: np.ndarray
+    pose: np.ndarray
+    pose_desired: np.ndarray
+    tau: np.ndarray
+    disturbance: np.ndarray
+    gains: dict = field(default_factory=dict)
+    step_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+        for value in self.gains.values():
+            value.setflags(write=False)
+
+    @property
+    def joint_error(self) -> np.ndarray:
+        """e = q_d - q_a (N, 3) [rad]."""
+        return self.q_d - self.q_a
+
+    def save(self, path: str | Path) -> Path:
+        """Write to an .npz file (arrays plus JSON `info`) and return its path."""
+        path = Path(path)
+        arrays = {f.name: getattr(self, f.name) for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        arrays.update({f"gain_{k}": v for k, v in self.gains.items()})
+        np.savez_compressed(path, info=np.array(json.dumps(self.info)), **arrays)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> SimulationResult:
+        """Read a file written by `save`."""
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                gains = {k[5:]: data[k] for k in data.files if k.startswith("gain_")}
+                kwargs = {f.name: data[f.name] for f in fields(cls)
+                          if f.name not in ("gains", "info")}
+                info = json.loads(str(data["info"]))
+        except (OSError, KeyError, ValueError) as exc:
+            raise InvalidInput("result file", str(path), f"an .npz written by "
+                               f"SimulationResult.save ({exc})") from None
+        return cls(gains=gains, info=info, **kwargs)
+
+
+def _rk4(f, q, dq, dt):
+    k1q, k1v = f(0.0, q, dq)
+    k2q, k2v = f(dt / 2, q + dt / 2 * k1q, dq + dt / 2 * k1v)
+    k3q, k3v = f(dt / 2, q + dt / 2 * k2q, dq + dt / 2 * k2v)
+    k4q, k4v = f(dt, q + dt * k3q, dq + dt * k3v)
+    return (q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
+            dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
+
+
+def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.0,
+             substeps=1, disturbance=None, seed=0, initial_error=0.0, zero_order_hold=True,
+             torque_limit=None, progress=None) -> SimulationResult:
+    """Run `controller` on `plant` along `trajectory` and return the sampled result.
+
+    Args:
+        plant: the `Robot` that moves (its parameters may differ from the controller's).
+        controller: a `rrr_pin.control.Controller`; it is reset first.
+        trajectory: a pose-space trajectory (`rrr_pin.trajectory`).
+        duration: simulated time [s]; default the trajectory's duration.
+        control_rate: controller rate [Hz] (default 1 kHz).
+        substeps: RK4 steps per control period (>= 1).
+        disturbance: None or a disturbance model (`GaussianDisturbance`, ...).
+        seed: seed of the disturbance's random generator.
+        initial_error: q_a(0) - q_d(0) [rad], scalar or (3,).
+        zero_order_hold: False evaluates the control law at every RK4 stage.
+        torque_limit: if set, |tau| above it [N m] stops the run with `SimulationError`.
+        progress: optional callable(fraction) called about 20 times.
+
+    Raises:
+        SingularConfiguration: the plant reached a singularity (message gives the time).
+        SimulationError: the state diverged or the torque limit was exceeded.
+        UnreachablePose: the trajectory leaves the plant's workspace.
+    """
+    duration = trajectory.duration if duration is None else duration
+    times = time_grid(duration, control_rate)
+    if not (isinstance(substeps, int) and substeps >= 1):
+        raise InvalidInput("substeps", substeps, "an integer >= 1")
+    if torque_limit is not None and not torque_limit > 0:
+        raise InvalidInput("torque_limit", torque_limit, "None or a positive torque [N m]")
+    ref = sample(plant, trajectory, times)
+    initial = as_vector("initial_error", np.broadcast_to(initial_error, (3,)), 3)
+    d_seq = (np.zeros((len(times), 3)) if disturbance is None
+             else disturbance.sequence(times, np.random.default_rng(seed)))
+    dt_control = 1.0 / control_rate
+    dt = dt_control / substeps
+
+    q, dq = ref.q[0] + initial, ref.dq[0].copy()
+    pose = plant.forward_kinematics(q, guess=ref.pose[0])
+    controller.reset(pose)
+    n = len(times)
+    out = {k: np.zeros((n, 3)) for k in ("q_a", "dq_a", "pose", "tau")}
+    gain_log = {k: np.zeros((n, 3)) for k in controller.gains}
+    step_time = np.zeros(n)
+    plant_pose = [pose]
+
+    def accel(q_, dq_, tau_):
+        M_hat, h_hat, plant_pose[0] = plant.terms(q_, dq_, plant_pose[0])
+        return np.linalg.solve(M_hat, tau_ - h_hat)
+
+    def held(tau_total):
+        return lambda _, q_, dq_: (dq_, accel(q_, dq_, tau_total))
+
+    def continuous(t0, d):
+        def f(offset, q_, dq_):
+            r = sample(plant, trajectory, [t0 + offset])
+            return dq_, accel(q_, dq_, controller.compute(q_, dq_, r.q[0], r.dq[0], r.ddq[0]) + d)
+        return f
+
+    report_every = max(1, n // 20)
+    t = 0.0
+    try:
+        for k in range(n):
+            t = times[k]
+            started = _time.perf_counter()
+            tau = controller.compute(q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
+            controller.update(q, dq, ref.q[k], ref.dq[k], dt_control)
+            step_time[k] = _time.perf_counter() - started
+            out["q_a"][k], out["dq_a"][k], out["tau"][k] = q, dq, tau
+            plant_pose[0] = plant.forward_kinematics(q, guess=plant_pose[0])
+            out["pose"][k] = plant_pose[0]
+            for name, value in controller.gains.items():
+                gain_log[name][k] = value
+            if torque_limit is not None and np.max(np.abs(tau)) > torque_limit:
+                raise SimulationError(f"torque {np.round(tau, 3)} N m exceeds the limit "
+                                      f"{torque_limit:g} N m", t, "torque_limit")
+            if progress is not None and k % report_every == 0:
+                progress(k / (n - 1) if n > 1 else 1.0)
+            if k == n - 1:
+                break
+            d = d_seq[k]
+            for j in range(substeps):
+                f = held(tau + d) if zero_order_hold else continuous(t + j * dt, d)
+                q, dq = _rk4(f, q, dq, dt)
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+                raise SimulationError("the state diverged (non-finite)", t, "diverged")
+    except (SingularConfiguration, ForwardKinematicsError) as exc:
+        if isinstance(exc, SingularConfiguration):
+            raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
+                                        f" in the plant at t = {t:.4f} s") from exc
+        raise SimulationError(f"the plant lost its assembly ({exc})", t, "diverged") from exc
+    if progress is not None:
+        progress(1.0)
+    info = {
+        "controller": controller.name,
+        "profile": plant.params.name,
+        "model_profile": controller.model.params.name,
+        "trajectory": type(trajectory).__name__.lower(),
+        "disturbance": "none" if disturbance is None else disturbance.name,
+        "seed": int(seed),
+        "control_rate_hz": float(control_rate),
+        "substeps": substeps,
+        "zero_order_hold": bool(zero_order_hold),
+        "initial_error_rad": initial.tolist(),
+    }
+    return SimulationResult(
+        time=times, q_a=out["q_a"], dq_a=out["dq_a"], q_d=ref.q, dq_d=ref.dq, pose=out["pose"],
+        pose_desired=ref.pose, tau=out["tau"], disturbance=d_seq, gains=gain_log,
+        step_time=step_time, info=info,
+    )
