@@ -188,7 +188,8 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     if torque_limit is not None and not torque_limit > 0:
         raise InvalidInput("torque_limit", torque_limit, "None or a positive torque [N m]")
     ref = sample(plant, trajectory, times)
-    initial = as_vector("initial_error", np.broadcast_to(initial_error, (3,)), 3)
+    initial = as_vector("initial_error", np.full(3, initial_error) if np.ndim(initial_error) == 0
+                        else initial_error, 3)
     d_seq = (np.zeros((len(times), 3)) if disturbance is None
              else disturbance.sequence(times, np.random.default_rng(seed)))
     dt_control = 1.0 / control_rate
@@ -223,18 +224,19 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
             t = times[k]
             started = _time.perf_counter()
             tau = controller.compute(q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
+            gains = controller.gains  # the gains tau was computed with
             controller.update(q, dq, ref.q[k], ref.dq[k], dt_control)
             step_time[k] = _time.perf_counter() - started
             out["q_a"][k], out["dq_a"][k], out["tau"][k] = q, dq, tau
             plant_pose[0] = plant.forward_kinematics(q, guess=plant_pose[0])
             out["pose"][k] = plant_pose[0]
-            for name, value in controller.gains.items():
+            for name, value in gains.items():
                 gain_log[name][k] = value
             if torque_limit is not None and np.max(np.abs(tau)) > torque_limit:
                 raise SimulationError(f"torque {np.round(tau, 3)} N m exceeds the limit "
                                       f"{torque_limit:g} N m", t, "torque_limit")
-            if progress is not None and k % report_every == 0:
-                progress(k / (n - 1) if n > 1 else 1.0)
+            if progress is not None and k % report_every == 0 and k < n - 1:
+                progress(k / (n - 1))
             if k == n - 1:
                 break
             d = d_seq[k]

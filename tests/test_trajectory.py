@@ -1,0 +1,106 @@
+import numpy as np
+import pytest
+
+from rrr_pin import InvalidInput, Robot, SingularConfiguration, UnreachablePose
+from rrr_pin import trajectory as T
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Robot.from_profile("paper")
+
+
+@pytest.fixture(scope="module")
+def prototype():
+    return Robot.from_profile("prototype")
+
+
+def _finite_difference_check(robot, traj, times, h=1e-5):
+    ref = T.sample(robot, traj, times)
+    plus, minus = T.sample(robot, traj, times + h), T.sample(robot, traj, times - h)
+    dq_fd = (plus.q - minus.q) / (2 * h)
+    ddq_fd = (plus.q - 2 * ref.q + minus.q) / h**2
+    assert np.abs(ref.dq - dq_fd).max() <= 1e-6 * max(1.0, np.abs(ref.dq).max())
+    assert np.abs(ref.ddq - ddq_fd).max() <= 1e-4 * max(1.0, np.abs(ref.ddq).max())
+    dq_from_ddq = (plus.dq - minus.dq) / (2 * h)
+    assert np.abs(ref.ddq - dq_from_ddq).max() <= 1e-6 * max(1.0, np.abs(ref.ddq).max())
+    return ref
+
+
+def test_circle_is_the_papers_and_its_references_match_finite_differences(paper):
+    ref = _finite_difference_check(paper, T.circle(), np.linspace(0.1, 6.2, 50))
+    t = ref.time
+    assert ref.pose[:, 0] == pytest.approx(0.21 - 0.01 * np.cos(t))
+    assert ref.pose[:, 1] == pytest.approx(0.21 + 0.01 * np.sin(t))
+    assert np.all(ref.pose[:, 2] == 0)
+
+
+def test_line_references_match_finite_differences_and_rest_at_the_ends(prototype):
+    line = T.line()
+    _finite_difference_check(prototype, line, np.linspace(0.05, line.duration - 0.05, 40))
+    ends = T.sample(prototype, line, [0.0, line.duration, line.duration + 1.0])
+    assert ends.pose[0] == pytest.approx([0.175, 0.101, 0.0])
+    assert ends.pose[1] == pytest.approx([0.215, 0.101, 0.0])
+    assert np.abs(ends.dq).max() == 0 and np.abs(ends.ddq).max() == 0
+    # the quintic law keeps every joint within the servos' 60 deg/s
+    fine = T.sample(prototype, line, T.time_grid(line.duration, 1000))
+    assert np.degrees(np.abs(fine.dq).max()) < 60
+
+
+def test_references_equal_the_pinocchio_closure_map(paper):
+    ref = T.sample(paper, T.FunctionPath(lambda t: (0.21 + 0.01 * t, 0.2, 0.2 * np.sin(3 * t)),
+                                         duration=1.0), np.linspace(0, 1, 7))
+    for k in range(len(ref.time)):
+        q, dq, ddq = paper.joint_motion(ref.pose[k], ref.pose_velocity[k],
+                                        ref.pose_acceleration[k])
+        assert ref.q[k] == pytest.approx(q, abs=1e-13)
+        assert ref.dq[k] == pytest.approx(dq, abs=1e-12)
+        assert ref.ddq[k] == pytest.approx(ddq, abs=1e-10)
+
+
+def test_sampled_and_function_paths(paper):
+    times = np.linspace(0, 2, 21)
+    poses = np.column_stack([0.2 + 0.01 * np.sin(times), 0.21 + 0.005 * times, 0.1 * times])
+    # between the knots (the spline is C2; its third derivative jumps at the knots)
+    _finite_difference_check(paper, T.SampledPath(times, poses), np.linspace(0.25, 1.75, 7) + 0.013)
+    exact = T.FunctionPath(lambda t: (0.2 + 0.01 * np.sin(t), 0.21, 0.0), duration=2.0,
+                           velocity=lambda t: (0.01 * np.cos(t), 0, 0),
+                           acceleration=lambda t: (-0.01 * np.sin(t), 0, 0))
+    numeric = T.FunctionPath(lambda t: (0.2 + 0.01 * np.sin(t), 0.21, 0.0), duration=2.0)
+    a, b = T.sample(paper, exact, times), T.sample(paper, numeric, times)
+    assert a.dq == pytest.approx(b.dq, abs=1e-8)
+    assert a.ddq == pytest.approx(b.ddq, abs=1e-5)
+
+
+def test_line_on_paper_profile_is_unreachable_and_says_where(paper):
+    with pytest.raises(UnreachablePose, match=r"limb 1 .* at t = 0 s of the line on profile"):
+        T.sample(paper, T.line(), [0.0, 1.0])
+
+
+def test_trajectory_through_a_serial_singularity_raises(paper):
+    reach = paper.params.reach[1]
+    offset = 0.125 * np.array([np.cos(np.radians(210)), np.sin(np.radians(210))])
+    direction = np.array([np.cos(0.9), np.sin(0.9)])
+    # move vertex 1 radially away from A1 until limb 1 is fully stretched
+    start, stretched = (reach - 0.03) * direction - offset, reach * direction - offset
+    path = T.SampledPath([0.0, 1.0], [[*start, 0.0], [*stretched, 0.0]])
+    with pytest.raises(SingularConfiguration, match=r"serial singularity .*limb 1 stretched"):
+        T.sample(paper, path, np.linspace(0, 1, 101))
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (([0.0, 0.0], [[0, 0, 0], [0, 0, 0]]), "strictly increasing"),
+    (([0.0, 1.0], [[0, 0, 0]]), "shape"),
+    (([0.0, 1.0], [[0, 0, np.nan], [0, 0, 0]]), "finite"),
+])
+def test_sampled_path_rejects_bad_samples(args, match):
+    with pytest.raises(InvalidInput, match=match):
+        T.SampledPath(*args)
+
+
+def test_time_grid_rejects_bad_values():
+    with pytest.raises(InvalidInput, match="duration"):
+        T.time_grid(-1.0, 1000)
+    with pytest.raises(InvalidInput, match="rate"):
+        T.time_grid(1.0, float("nan"))
+    assert T.time_grid(6.3, 1000)[-1] == pytest.approx(6.3)
