@@ -101,6 +101,32 @@ def plot_gains(results: dict, title: str = ""):
     return fig
 
 
+def plot_mechanism(robot, poses, ax=None):
+    """Draw the mechanism at each pose (x, y, phi) [m, m, rad]: base, limbs, platform."""
+    from . import kinematics
+
+    plt = _pyplot()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 5.5))
+    params = robot.params
+    base = params.base_joints
+    ax.fill(*base.T, color="0.9", edgecolor="0.4", label="base")
+    for k, pose in enumerate(np.atleast_2d(poses)):
+        color = f"C{k}"
+        q_active = robot.inverse_kinematics(pose)
+        elbows = kinematics.elbows(params, q_active)
+        vertices = kinematics.platform_vertices(params, pose)
+        for i in range(3):
+            ax.plot(*np.array([base[i], elbows[i], vertices[i]]).T, "-o", color=color,
+                    markersize=3, linewidth=2)
+        ax.fill(*vertices.T, color=color, alpha=0.35,
+                label=f"pose ({pose[0]:.3f}, {pose[1]:.3f}, {np.degrees(pose[2]):.0f} deg)")
+    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal", title=f"3-RRR '{params.name}'")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax.figure
+
+
 def save(fig, path: str | Path) -> Path:
     """Write `fig` as PNG at `path` and close it."""
     path = Path(path)
