@@ -1,0 +1,194 @@
+"""Viewer without a browser: FK inside display, playback timing, recorded frames, errors."""
+
+import time
+import types
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import rrr_pin
+from rrr_pin import meshcat_server
+from rrr_pin.errors import InvalidInput
+from rrr_pin.meshcat_server import MeshcatServer, ViewerServerError
+from rrr_pin.playback import Playback
+from rrr_pin.viewer import Viewer
+from rrr_pin.viewer_scene import UnsupportedGeometry, meshcat_shape
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return rrr_pin.Robot.from_profile("paper")
+
+
+@pytest.fixture(scope="module")
+def viewer(robot):
+    with Viewer(robot) as viewer:
+        yield viewer
+
+
+def circle_motion(robot, samples=64, duration=6.3):
+    """The paper's circle (23) through the IK, as a result-like object."""
+    time_ = np.linspace(0.0, duration, samples)
+    pose = np.column_stack((0.21 - 0.01 * np.cos(time_), 0.21 + 0.01 * np.sin(time_),
+                            np.zeros(samples)))
+    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
+    return types.SimpleNamespace(time=time_, q_a=q_a, pose=pose, pose_desired=pose.copy())
+
+
+def test_display_runs_the_forward_kinematics_along_a_motion(viewer, robot):
+    motion = circle_motion(robot, samples=16)
+    for q_a, pose in zip(motion.q_a, motion.pose, strict=True):
+        # no pose given: FK starts from the last pose shown and must land on this one
+        np.testing.assert_allclose(viewer.display(q_a), pose, atol=1e-10)
+
+
+def test_play_keeps_real_time_at_the_requested_speed(viewer, robot):
+    motion = circle_motion(robot)
+    speed, fps = 10.0, 30.0
+    start = time.monotonic()
+    frames = viewer.play(motion, speed=speed, fps=fps)
+    elapsed = time.monotonic() - start
+    expected = 6.3 / speed
+    assert expected <= elapsed < expected + 0.5
+    assert abs(frames - expected * fps) <= 3
+    np.testing.assert_allclose(viewer.pose, motion.pose[-1], atol=1e-12)  # ends on the last
+
+
+def test_play_with_loop_stops_after_duration(viewer, robot):
+    motion = circle_motion(robot, duration=0.5)
+    start = time.monotonic()
+    frames = viewer.play(motion, loop=True, duration=1.2, fps=20.0)
+    elapsed = time.monotonic() - start
+    assert 1.2 <= elapsed < 1.7
+    assert abs(frames - 1.2 * 20) <= 2  # looped past the 0.5 s motion twice
+
+
+def test_playback_index_wraps_around_the_motion():
+    playback = Playback(np.array([0.0, 1.0, 2.0]), np.zeros((3, 3)), np.zeros((3, 3)))
+    assert [playback.index_at(t) for t in (-1.0, 0.0, 0.99, 1.0, 2.0, 2.5, 3.5)] == [
+        0, 0, 0, 1, 2, 0, 1]
+
+
+def test_recorded_animation_holds_pinocchio_placements(viewer, robot):
+    motion = circle_motion(robot)
+    fps, speed = 10.0, 3.0
+    animation = viewer.record(motion, speed=speed, fps=fps, play=False)
+    clip = animation.clips[viewer.root["visuals"]["distal_2_0"].path]
+    positions = clip.tracks["position"]
+    assert positions.frames == list(range(int(6.3 * fps / speed) + 1))
+    frame = 5
+    sample = np.searchsorted(motion.time, frame * speed / fps, side="right") - 1
+    q = robot.configuration(motion.q_a[sample], motion.pose[sample])
+    data = robot.model.createData()
+    geometry_data = robot.visual_model.createData()
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, geometry_data, q)
+    index = robot.visual_model.getGeometryId("distal_2_0")
+    np.testing.assert_allclose(positions.values[frame],
+                               geometry_data.oMg[index].translation, atol=1e-12)
+
+
+def test_joining_a_running_server_leaves_it_running(robot):
+    with MeshcatServer() as server:
+        with Viewer(robot, zmq_url=server.zmq_url) as guest:
+            assert guest.url == server.web_url and guest.server is None
+        assert server.is_running()
+
+
+def test_a_dead_server_raises_instead_of_hanging(robot, monkeypatch):
+    monkeypatch.setattr(meshcat_server, "REPLY_TIMEOUT", 0.5)
+    viewer = Viewer(robot)
+    try:
+        viewer.server._process.kill()
+        viewer.server._process.wait()
+        start = time.monotonic()
+        with pytest.raises(ViewerServerError, match="did not answer within 0.5 s"):
+            viewer.display(robot.inverse_kinematics([0.21, 0.21, 0.0]))
+        assert time.monotonic() - start < 2.0
+        with pytest.raises(ViewerServerError, match="broken"):
+            viewer.display(robot.inverse_kinematics([0.21, 0.21, 0.0]))
+    finally:
+        viewer.close()
+    with pytest.raises(ViewerServerError, match="closed"):
+        viewer.show_paths([[0, 0], [1, 1]])
+
+
+def test_no_server_at_the_address_raises(robot, monkeypatch):
+    monkeypatch.setattr(meshcat_server, "REPLY_TIMEOUT", 0.3)
+    with pytest.raises(ViewerServerError, match="no meshcat server answered at tcp://"):
+        Viewer(robot, zmq_url="tcp://127.0.0.1:1")
+
+
+def test_jupyter_cell_embeds_the_live_page(viewer):
+    html = viewer.jupyter_cell(height=300)._repr_html_()
+    assert f'src="{viewer.url}"' in html and "height: 300px" in html
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"time": [0.0, 1.0, 1.0]}, "strictly increasing"),
+        ({"q_a": np.zeros((2, 3))}, r"shape \(3, 3\) to match time"),
+        ({"pose": np.full((3, 3), np.nan)}, "finite numbers"),
+        ({"pose_desired": np.zeros(3)}, "2-D array"),
+    ],
+)
+def test_bad_motion_is_refused(viewer, change, message):
+    fields = {"time": [0.0, 1.0, 2.0], "q_a": np.zeros((3, 3)), "pose": np.zeros((3, 3)),
+              "pose_desired": None}
+    fields.update(change)
+    with pytest.raises(InvalidInput, match=message):
+        viewer.play(types.SimpleNamespace(**fields))
+
+
+def test_result_without_poses_is_refused(viewer):
+    with pytest.raises(InvalidInput, match=r"missing \['pose'\]"):
+        viewer.record(types.SimpleNamespace(time=[0.0], q_a=np.zeros((1, 3))))
+
+
+@pytest.mark.parametrize(("name", "value"), [("speed", 0.0), ("speed", -1.0), ("fps", np.nan),
+                                            ("duration", -0.1)])
+def test_bad_playback_settings_are_refused(viewer, robot, name, value):
+    with pytest.raises(InvalidInput, match=name):
+        viewer.play(circle_motion(robot, samples=4), **{name: value})
+
+
+def test_bad_paths_are_refused(viewer):
+    with pytest.raises(InvalidInput, match=r"pose_actual: expected an \(N >= 2, 2 or 3\)"):
+        viewer.show_paths(pose_actual=np.zeros((5, 4)))
+
+
+def test_unsupported_visual_shape_is_named():
+    import coal
+
+    geometry = pin.GeometryObject("ball", 0, pin.SE3.Identity(), coal.Sphere(0.1))
+    with pytest.raises(UnsupportedGeometry, match="'ball' is a Sphere; the viewer draws Box"):
+        meshcat_shape(geometry)
+
+
+def test_a_failed_start_stops_the_server_it_started(tmp_path):
+    import coal
+
+    robot = rrr_pin.Robot.from_profile("paper")  # a fresh one: its visual model is changed
+    robot.visual_model.addGeometryObject(
+        pin.GeometryObject("ball", 0, pin.SE3.Identity(), coal.Sphere(0.01)))
+    log_path = tmp_path / "server.log"
+    with pytest.raises(UnsupportedGeometry, match="'ball' is a Sphere"):
+        Viewer(robot, log_path=log_path)
+    log = log_path.read_text()
+    assert "web_url=" in log and log.rstrip().endswith("stopped")  # SIGTERM ended its loop
+
+
+def test_playback_reads_a_saved_simulation_result(tmp_path, viewer, robot):
+    from rrr_pin import trajectory
+    from rrr_pin.control import ComputedTorque
+    from rrr_pin.simulate import SimulationResult, simulate
+
+    result = simulate(robot, ComputedTorque(robot), trajectory.circle(), duration=0.3,
+                      control_rate=100.0)
+    path = result.save(tmp_path / "ctc.npz")
+    playback = Playback.load(path)
+    for name in ("time", "q_a", "pose", "pose_desired"):
+        np.testing.assert_array_equal(getattr(playback, name),
+                                      getattr(SimulationResult.load(path), name))
+    assert viewer.play(result, speed=30.0) >= 1  # a SimulationResult plays directly

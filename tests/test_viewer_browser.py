@@ -1,0 +1,286 @@
+"""The viewer in a real headless Chromium: websocket, scene contents, poses, pixels, file://.
+
+Needs Debian's `chromium` (driven by Playwright with its own executable, never a downloaded
+browser). Each check reads the three.js objects of the page (`window.viewer`) and compares
+them with what Pinocchio computes for the same configuration.
+"""
+
+import io
+import shutil
+import signal
+import types
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import require
+
+import rrr_pin
+from rrr_pin.kinematics import platform_vertices
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--no-first-run", "--disable-quic",
+]
+PAGE_TIMEOUT_MS = 20_000
+TOLERANCE = 2e-6  # three.js stores matrices in float32 [m]
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return rrr_pin.Robot.from_profile("paper")
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    require(CHROMIUM is not None, "chromium not installed (apt-get install chromium)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        require(False, "playwright not installed (pip install playwright)")
+    with sync_playwright() as playwright:
+        context = playwright.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM,
+            headless=True, args=CHROMIUM_ARGS, viewport={"width": 800, "height": 600},
+        )
+        yield context
+        context.close()
+
+
+@pytest.fixture
+def viewer(robot):
+    from rrr_pin.viewer import Viewer
+
+    with Viewer(robot) as viewer:
+        yield viewer
+
+
+@pytest.fixture
+def page(browser):
+    page = browser.new_page()
+    page.set_default_timeout(PAGE_TIMEOUT_MS)
+    yield page
+    page.close()
+
+
+def circle_motion(robot, samples=64):
+    """The paper's circle (23) through the IK, as a result-like object."""
+    time = np.linspace(0.0, 6.3, samples)
+    pose = np.column_stack((0.21 - 0.01 * np.cos(time), 0.21 + 0.01 * np.sin(time),
+                            np.zeros(samples)))
+    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
+    return types.SimpleNamespace(time=time, q_a=q_a, pose=pose, pose_desired=pose.copy())
+
+
+def expected_visuals(robot, viewer, q_a, pose):
+    """World matrices of every URDF visual node in meshcat's frame, from Pinocchio."""
+    q = robot.configuration(q_a, pose)
+    data = robot.model.createData()
+    geometry_data = robot.visual_model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, geometry_data)
+    return {
+        g.name: viewer.scene_in_meshcat @ geometry_data.oMg[i].homogeneous
+        for i, g in enumerate(robot.visual_model.geometryObjects)
+    }
+
+
+# meshcat's three.js scene is turned by -90 deg about X (three.js is Y-up): matrices are read
+# relative to the scene object, i.e. in meshcat's Z-up frame.
+READ_WORLD_MATRICES = """
+(names) => {
+    viewer.scene.updateMatrixWorld(true);
+    const scene_inverse = viewer.scene.matrixWorld.clone().invert();
+    const out = {};
+    for (const name of names) {
+        const node = viewer.scene_tree.find(["meshcat", "rrr_pin", "visuals", name]);
+        const m = scene_inverse.clone().multiply(node.object.matrixWorld);
+        out[name] = Array.from(m.elements);
+    }
+    return out;
+}
+"""
+
+SCENE_READY = """
+(names) => names.every((name) => {
+    const shape = viewer.scene_tree.find(["meshcat", "rrr_pin", "visuals", name, "shape",
+                                          "<object>"]);
+    return shape.object.children.length > 0 || shape.object.isMesh;
+})
+"""
+
+
+def page_matrices(page, names):
+    matrices = page.evaluate(READ_WORLD_MATRICES, names)
+    # three.js matrices are column-major
+    return {name: np.array(values).reshape(4, 4).T for name, values in matrices.items()}
+
+
+def assert_page_shows(page, robot, viewer, q_a, pose):
+    expected = expected_visuals(robot, viewer, q_a, pose)
+    shown = page_matrices(page, list(expected))
+    for name, matrix in expected.items():
+        np.testing.assert_allclose(shown[name], matrix, atol=TOLERANCE, err_msg=name)
+
+
+def open_live(page, viewer, robot):
+    names = [g.name for g in robot.visual_model.geometryObjects]
+    page.goto(viewer.url)
+    page.wait_for_function("window.viewer && viewer.connection && "
+                           "viewer.connection.readyState === WebSocket.OPEN")
+    page.wait_for_function(SCENE_READY, arg=names)
+    return names
+
+
+def test_page_connects_and_shows_every_link_where_pinocchio_puts_it(page, viewer, robot):
+    pose = np.array([0.23, 0.20, 0.1])
+    q_a = robot.inverse_kinematics(pose)
+    np.testing.assert_allclose(viewer.display(q_a, pose), pose, atol=1e-12)
+    names = open_live(page, viewer, robot)
+    assert len(names) == len(robot.visual_model.geometryObjects) == 10
+    assert_page_shows(page, robot, viewer, q_a, pose)
+    # The filled triangle's vertices in the page are the platform vertices B_i, and every
+    # distal link's far end (its box centre + l2/2 along the link) closes on one of them.
+    triangle = page.evaluate("""() => {
+        const mesh = viewer.scene_tree.find(["meshcat", "rrr_pin", "platform_triangle",
+                                             "<object>"]).object;
+        viewer.scene.updateMatrixWorld(true);
+        const p = mesh.geometry.attributes.position;
+        const out = [];
+        for (let i = 0; i < p.count; i++) {
+            const v = new mesh.position.constructor(p.getX(i), p.getY(i), p.getZ(i));
+            out.push(viewer.scene.worldToLocal(v.applyMatrix4(mesh.matrixWorld)).toArray());
+        }
+        return out;
+    }""")
+    vertices_world = np.array(triangle)[:, :2] - viewer.scene_in_meshcat[:2, 3]
+    np.testing.assert_allclose(vertices_world, platform_vertices(robot.params, pose), atol=1e-6)
+    shown = page_matrices(page, names)
+    for i in (1, 2, 3):
+        box = shown[f"distal_{i}_0"]
+        tip = box @ np.array([robot.params.distal.length / 2, 0.0, 0.0, 1.0])
+        np.testing.assert_allclose(tip[:2] - viewer.scene_in_meshcat[:2, 3],
+                                   vertices_world[i - 1], atol=1e-6)
+
+
+def test_display_after_connection_moves_the_links(page, viewer, robot):
+    names = open_live(page, viewer, robot)
+    before = page_matrices(page, names)
+    pose = np.array([0.20, 0.22, -0.15])
+    q_a = robot.inverse_kinematics(pose)
+    viewer.display(q_a)  # FK from the last pose shown (the nominal one)
+    page.wait_for_function(
+        """([name, x]) => Math.abs(viewer.scene_tree.find(["meshcat", "rrr_pin", "visuals",
+             name]).object.matrix.elements[12] - x) > 1e-9""",
+        arg=["distal_1_0", float(before["distal_1_0"][0, 3])],
+    )
+    assert_page_shows(page, robot, viewer, q_a, pose)
+    moved = page_matrices(page, names)
+    assert not np.allclose(moved["active_1_0"], before["active_1_0"], atol=1e-4)
+    assert np.allclose(moved["base_0"], before["base_0"])  # the base does not move
+
+
+def screenshot_pixels(page) -> np.ndarray:
+    from PIL import Image
+
+    page.evaluate("() => { viewer.set_dirty(); }")
+    page.wait_for_timeout(200)  # two animation frames at 60 Hz, with margin
+    return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=int)
+
+
+def test_screenshot_shows_the_robot(page, viewer, robot):
+    open_live(page, viewer, robot)
+    info = page.evaluate("() => viewer.renderer.info.render.triangles")
+    assert info > 0
+    with_robot = screenshot_pixels(page)
+    assert with_robot.std() > 5 and len(np.unique(with_robot.reshape(-1, 3), axis=0)) > 50
+    viewer.root.set_property("visible", False)
+    page.wait_for_function("() => !viewer.scene_tree.find(['meshcat', 'rrr_pin']).object.visible")
+    without_robot = screenshot_pixels(page)
+    changed = np.any(np.abs(with_robot - without_robot) > 30, axis=2)
+    # The robot covers a visible part of the 800 x 600 view (measured: about 3 %).
+    assert changed.mean() > 0.01, f"robot covers only {changed.mean():.2%} of the screenshot"
+
+
+def test_camera_is_placed_through_the_rotated_object_node(page, viewer, robot):
+    open_live(page, viewer, robot)
+    eye_in_world = np.array([0.6, -0.2, 0.7])
+    viewer.set_camera(eye_in_world)
+    page.wait_for_timeout(100)
+    eye_in_page = page.evaluate("""() => {
+        const camera = viewer.scene_tree.find(["Cameras", "default", "rotated",
+                                               "<object>"]).object;
+        viewer.scene.updateMatrixWorld(true);
+        const eye = camera.getWorldPosition(new camera.position.constructor());
+        return viewer.scene.worldToLocal(eye).toArray();
+    }""")
+    expected = (viewer.scene_in_meshcat @ np.append(eye_in_world, 1.0))[:3]
+    np.testing.assert_allclose(eye_in_page, expected, atol=1e-6)
+
+
+def test_recorded_animation_scrubs_to_the_sampled_poses(page, viewer, robot):
+    motion = circle_motion(robot)
+    fps, speed = 10.0, 2.0
+    viewer.record(motion, speed=speed, fps=fps, play=False)
+    open_live(page, viewer, robot)
+    page.wait_for_function("() => viewer.animator.actions.length > 0")
+    duration = page.evaluate("() => viewer.animator.duration")
+    n_frames = int(np.floor(6.3 * fps / speed)) + 1
+    assert duration == pytest.approx((n_frames - 1) / fps, abs=1e-6)
+    # Actions apply only once started: start and pause, as a user does before scrubbing.
+    page.evaluate("() => { viewer.animator.play(); viewer.animator.pause(); }")
+    for frame in (0, 7, n_frames - 1):
+        page.evaluate("(t) => viewer.animator.seek(t)", frame / fps)
+        sample = int(np.searchsorted(motion.time, frame * speed / fps, side="right") - 1)
+        assert_page_shows(page, robot, viewer, motion.q_a[sample], motion.pose[sample])
+
+
+def test_static_html_opens_from_file_with_scene_and_animation(page, viewer, robot, tmp_path):
+    motion = circle_motion(robot)
+    viewer.record(motion, fps=5.0, play=False)
+    pose = motion.pose[20]
+    viewer.display(motion.q_a[20], pose)
+    path = tmp_path / "rrr.html"
+    html = viewer.static_html(path)
+    assert path.read_text(encoding="utf-8") == html
+    assert "http://" not in html.split("<script>")[0]  # nothing fetched from a server
+    names = [g.name for g in robot.visual_model.geometryObjects]
+    page.goto(path.as_uri())
+    page.wait_for_function("() => window.viewer !== undefined")
+    page.wait_for_function(SCENE_READY, arg=names)
+    assert page.evaluate("() => viewer.connection === undefined")  # no websocket: self-contained
+    page.wait_for_function("() => viewer.animator.actions.length > 0")
+    page.evaluate("() => { viewer.animator.play(); viewer.animator.pause(); }")
+    page.evaluate("() => viewer.animator.seek(0)")
+    assert_page_shows(page, robot, viewer, motion.q_a[0], motion.pose[0])
+    with_robot = screenshot_pixels(page)
+    page.evaluate("""() => viewer.scene_tree.find(["meshcat", "rrr_pin"])
+                             .set_property("visible", false)""")
+    changed = np.any(np.abs(with_robot - screenshot_pixels(page)) > 30, axis=2)
+    assert changed.mean() > 0.01, f"robot covers only {changed.mean():.2%} of the page"
+
+
+def test_cli_view_serves_a_live_moving_robot(page, tmp_path):
+    from test_viewer_cli import alive, children_of, circle_file, start_view
+
+    process, match = start_view("--result", str(circle_file(tmp_path / "circle.npz")),
+                                "--duration", "8", "--speed", "2")
+    try:
+        servers = children_of(process.pid)
+        page.goto(match.group(0))
+        page.wait_for_function("window.viewer && viewer.connection && "
+                               "viewer.connection.readyState === WebSocket.OPEN")
+        read_x = """() => viewer.scene_tree.find(["meshcat", "rrr_pin", "platform_triangle"])
+                    .object.position.x"""
+        page.wait_for_function(f"({read_x})() !== 0")
+        first = page.evaluate(read_x)
+        page.wait_for_function(f"Math.abs(({read_x})() - {first}) > 1e-4")  # it moves
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=15)
+    finally:
+        process.kill()
+    assert process.returncode == 130
+    assert not any(alive(pid) for pid in servers)
+    page.wait_for_function("viewer.connection.readyState === WebSocket.CLOSED")

@@ -1,0 +1,141 @@
+"""`rrr-pin view`: URL on its own line, Ctrl-C and --duration stop it, nothing left behind."""
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rrr_pin
+from rrr_pin.playback import Playback
+
+pytestmark = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+URL_LINE = re.compile(r"^http://127\.0\.0\.1:(\d+)/static/$")
+
+
+def circle_file(path: Path) -> Path:
+    """The paper's circle (23) through the IK, saved as a result file."""
+    robot = rrr_pin.Robot.from_profile("paper")
+    time_ = np.linspace(0.0, 6.3, 64)
+    pose = np.column_stack((0.21 - 0.01 * np.cos(time_), 0.21 + 0.01 * np.sin(time_),
+                            np.zeros(64)))
+    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
+    return Playback(time_, q_a, pose, pose).save(path)
+
+
+def children_of(pid: int) -> set[int]:
+    found = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found.update(int(c) for c in (task / "children").read_text().split())
+    return found
+
+
+def alive(pid: int) -> bool:
+    status = Path(f"/proc/{pid}/status")
+    try:
+        return "State:\tZ" not in status.read_text()
+    except FileNotFoundError:
+        return False
+
+
+def start_view(*flags: str) -> tuple[subprocess.Popen, re.Match]:
+    """Start `rrr-pin view` and return the process and its URL line's match."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "rrr_pin.cli", "view", *flags],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    line = process.stdout.readline().rstrip("\n")
+    match = URL_LINE.match(line)
+    if match is None:
+        process.kill()
+        _, err = process.communicate()
+        pytest.fail(f"first stdout line {line!r} is not the viewer URL; stderr:\n{err}")
+    return process, match
+
+
+def port_listens(port: int) -> bool:
+    hex_port = f":{port:04X} "
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for row in Path(table).read_text().splitlines()[1:]:
+            fields = row.split()
+            if fields[3] == "0A" and (fields[1] + " ").endswith(hex_port):
+                return True
+    return False
+
+
+def test_ctrl_c_stops_the_viewer_and_its_server(tmp_path):
+    process, match = start_view("--result", str(circle_file(tmp_path / "circle.npz")))
+    try:
+        port = int(match.group(1))
+        servers = children_of(process.pid)
+        assert len(servers) == 1 and port_listens(port)
+        time.sleep(0.5)  # let it play a little
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=15)
+    finally:
+        process.kill()
+    assert process.returncode == 130, err
+    assert "interrupted" in err
+    assert out == ""  # the URL line was the only output on stdout
+    assert not any(alive(pid) for pid in servers)
+    assert not port_listens(port)
+
+
+def test_duration_ends_the_viewer_and_html_is_written(tmp_path):
+    html = tmp_path / "view.html"
+    start = time.monotonic()
+    process, match = start_view("--result", str(circle_file(tmp_path / "circle.npz")),
+                                "--duration", "1.5", "--html", str(html))
+    try:
+        servers = children_of(process.pid)
+        out, err = process.communicate(timeout=20)
+    finally:
+        process.kill()
+    assert process.returncode == 0, err
+    assert len(servers) == 1
+    assert time.monotonic() - start >= 1.5
+    assert "stopped after 1.5 s" in err
+    assert not any(alive(pid) for pid in servers)
+    assert not port_listens(int(match.group(1)))
+    text = html.read_text(encoding="utf-8")
+    assert "new MeshCat.Viewer" in text and len(text) > 100_000  # viewer code inlined
+
+
+def test_missing_result_file_is_a_clear_error(tmp_path):
+    missing = tmp_path / "nothing.npz"
+    run = subprocess.run([sys.executable, "-m", "rrr_pin.cli", "view", "--result", str(missing)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert f"result: expected an existing .npz file, got '{missing}'" in run.stderr
+    assert run.stdout == ""  # no server was started, so no URL
+
+
+def test_controller_run_is_simulated_after_the_url_is_shown(tmp_path):
+    process, match = start_view("--controller", "ctc", "--rate", "50", "--duration", "0.5")
+    try:
+        servers = children_of(process.pid)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 0, err
+    assert len(servers) == 1
+    assert "simulating ctc on the circle at 50 Hz" in err and "stopped after 0.5 s" in err
+    assert not any(alive(pid) for pid in servers)
+    assert not port_listens(int(match.group(1)))
+
+
+def test_bad_speed_is_refused_and_the_server_still_stops(tmp_path):
+    process, match = start_view("--speed", "-2")
+    try:
+        servers = children_of(process.pid)
+        _, err = process.communicate(timeout=30)
+    finally:
+        process.kill()
+    assert process.returncode == 2
+    assert "speed: expected a number > 0, got -2" in err
+    assert not any(alive(pid) for pid in servers)  # (may exit before its children are read)
+    assert not port_listens(int(match.group(1)))
