@@ -31,6 +31,7 @@ class Scenario:
         duration: simulated time [s]; None for the trajectory's own duration.
         control_rate: [Hz]. substeps: RK4 steps per control period.
         gains: keyword arguments of the controller (e.g. {"kp0": 500.0} for "nn").
+        torque_limit: None, or the |tau| [N m] above which the run stops with an error.
         name: label for reports.
     """
 
@@ -45,6 +46,7 @@ class Scenario:
     control_rate: float = 1000.0
     substeps: int = 1
     gains: dict = field(default_factory=dict)
+    torque_limit: float | None = None
     name: str = ""
 
     def __post_init__(self):
@@ -97,6 +99,7 @@ def run(scenario: Scenario, progress=None):
         plant, controller, trajectory, duration=scenario.duration,
         control_rate=scenario.control_rate, substeps=scenario.substeps,
         disturbance=DISTURBANCES[scenario.disturbance], seed=scenario.seed,
-        initial_error=scenario.initial_error, progress=progress,
+        initial_error=scenario.initial_error, torque_limit=scenario.torque_limit,
+        progress=progress,
     )
     return result, metrics(result, scenario=scenario.label)

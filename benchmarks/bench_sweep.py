@@ -1,0 +1,135 @@
+"""Sweep benchmarks: rollouts per second on 1 vs 2 Dask workers, client peak memory.
+
+    .venv/bin/python benchmarks/bench_sweep.py [--quick] [--json FILE]
+
+prints a Markdown table (benchmark, value, unit, goal). `rows(quick)` returns the same rows
+as dicts with the fields of `rrr_pin.bench.Row` (name, value, unit, goal), so that
+`rrr-pin bench` can append them: ``[Row(**r) for r in bench_sweep.rows()]``.
+
+- Scaling: the same sweep (3 controllers x seeds, 0.5 s rollouts) on a LocalCluster of 1
+  and of 2 single-threaded worker processes started beforehand (startup not timed), runs
+  alternating, best of 3; efficiency = rate(2) / (2 rate(1)). On a machine whose cores are
+  busy with other work, efficiency measures the machine as much as the code (the row
+  gives the load average).
+- Memory: a fresh client process runs a 10,000-rollout sweep (3 control steps each, so the
+  rollouts are cheap and the client's bookkeeping dominates) on 2 workers; its peak RSS
+  (ru_maxrss, which includes the LocalCluster scheduler living in the client process) is
+  the figure to keep below 1 GiB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from rrr_pin.scenario import Scenario
+from rrr_pin.sweep import run_rollout, run_sweep
+from rrr_pin.sweep_config import SweepConfig
+
+MEMORY_GOAL_MIB = 1024.0
+
+_MEMORY_CHILD = """
+import resource, sys, time
+from rrr_pin.sweep import run_sweep
+from rrr_pin.sweep_config import SweepConfig
+raw = {"sweep": {"controllers": ["ctc", "smc", "nn"], "seeds": %d, "chunk": 50,
+                 "flush_rows": 500},
+       "scenario": {"duration": 0.002, "disturbance": "gaussian"}}
+config = SweepConfig.from_dict(raw)
+outcome = run_sweep(config, sys.argv[1], workers=2, progress=False)
+peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(outcome.total, outcome.ran, outcome.elapsed_s, peak_kib)
+"""
+
+
+def _scaling_config(seeds: int) -> SweepConfig:
+    return SweepConfig.from_dict({
+        "sweep": {"controllers": ["ctc", "smc", "nn"], "seeds": seeds, "chunk": 2},
+        "scenario": {"duration": 0.5, "disturbance": "gaussian", "model_error": 0.2}})
+
+
+def scaling(seeds: int = 16, repeats: int = 3) -> dict[int, float]:
+    """Return {workers: best rollouts per second [1/s]} for 1 and 2 workers.
+
+    Both clusters are started first and the runs alternate (1, 2, 1, 2, ...), so that load
+    from other processes on a shared machine hits both counts alike; the best of `repeats`
+    runs is kept.
+    """
+    from contextlib import ExitStack
+
+    from distributed import Client, LocalCluster
+
+    config = _scaling_config(seeds)
+    warm = Scenario(duration=0.01).to_dict()
+    rates: dict[int, float] = {1: 0.0, 2: 0.0}
+    with ExitStack() as stack:
+        clients = {}
+        for workers in rates:
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True,
+                dashboard_address=None))
+            clients[workers] = stack.enter_context(Client(cluster))
+            clients[workers].run(run_rollout, 0, "warm", "default", warm, None)  # imports
+        for _ in range(repeats):
+            for workers, client in clients.items():
+                with tempfile.TemporaryDirectory() as out:
+                    started = time.perf_counter()
+                    outcome = run_sweep(config, out, client=client, progress=False)
+                    rate = outcome.ran / (time.perf_counter() - started)
+                rates[workers] = max(rates[workers], rate)
+    return rates
+
+
+def client_memory(rollouts: int = 10_000) -> dict:
+    """Run a `rollouts`-rollout sweep in a fresh process; return its size, time, peak RSS."""
+    seeds = -(-rollouts // 3)
+    with tempfile.TemporaryDirectory() as out:
+        done = subprocess.run([sys.executable, "-c", _MEMORY_CHILD % seeds, out],
+                              capture_output=True, text=True, check=True)
+    total, ran, elapsed, peak_kib = done.stdout.split()[-4:]
+    return {"rollouts": int(total), "ran": int(ran), "elapsed_s": float(elapsed),
+            "peak_mib": int(peak_kib) / 1024}
+
+
+def rows(quick: bool = False) -> list[dict]:
+    """Return the benchmark table rows (`quick`: smaller sweeps, same measurements)."""
+    rates = scaling(6 if quick else 16)
+    memory = client_memory(1_000 if quick else 10_000)
+    efficiency = rates[2] / (2 * rates[1])
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return [
+        {"name": "sweep, 1 worker (0.5 s rollouts, chunk 2, best of 3)",
+         "value": round(rates[1], 3), "unit": "rollouts/s", "goal": ""},
+        {"name": "sweep, 2 workers (same)", "value": round(rates[2], 3), "unit": "rollouts/s",
+         "goal": ""},
+        {"name": f"sweep scaling efficiency rate(2) / (2 rate(1)) (load average {load} on "
+                 f"{os.cpu_count()} cores)", "value": round(efficiency, 3), "unit": "",
+         "goal": "near 1 on idle cores"},
+        {"name": f"sweep client peak RSS, {memory['rollouts']} rollouts on 2 workers "
+                 f"({memory['elapsed_s']:.0f} s)", "value": round(memory["peak_mib"], 1),
+         "unit": "MiB", "goal": f"< {MEMORY_GOAL_MIB:g} MiB"},
+    ]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sweeps")
+    parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    args = parser.parse_args(argv)
+    table = rows(args.quick)
+    print("| benchmark | value | unit | goal |\n|---|---|---|---|")
+    for r in table:
+        print(f"| {r['name']} | {r['value']} | {r['unit']} | {r['goal']} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps(table, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

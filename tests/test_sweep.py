@@ -1,0 +1,252 @@
+"""Sweeps: Dask and serial give the same rows, a killed sweep resumes exactly, bad configs
+name their field, failures are rows, summaries are the textbook statistics."""
+
+import copy
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from scipy import stats
+
+from rrr_pin.cli import main
+from rrr_pin.scenario import Scenario, run
+from rrr_pin.sweep import (
+    ROWS_DIR,
+    TIMING_COLUMNS,
+    SweepError,
+    load_results,
+    read_rows,
+    run_rollout,
+    run_sweep,
+)
+from rrr_pin.sweep_config import SweepConfig, SweepConfigError
+from rrr_pin.sweep_report import summarize, t_interval, wilson_interval, write_report
+
+BASE = {  # 24 rollouts; the 8 on the line fail at once (unreachable on the paper geometry)
+    "sweep": {"name": "test", "controllers": ["ctc", "smc", "nn"], "seeds": 2, "chunk": 2,
+              "flush_rows": 3},
+    "scenario": {"disturbance": "gaussian", "duration": 0.04, "initial_error": 0.01},
+    "grid": {"model_error": [0.0, 0.3], "trajectory": ["circle", "line"]},
+}
+
+
+def deterministic(table):
+    """The table without its wall-clock columns, rows in design order."""
+    return table.drop_columns(list(TIMING_COLUMNS)).sort_by("index")
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    outcome = run_sweep(SweepConfig.from_dict(BASE), out, workers=0, progress=False)
+    return out, outcome
+
+
+def test_local_cluster_equals_serial_row_for_row(serial, tmp_path):
+    from distributed import Client, LocalCluster
+
+    out, outcome = serial
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        # the --scheduler path: run_sweep connects its own client to the running cluster
+        parallel = run_sweep(SweepConfig.from_dict(BASE), tmp_path,
+                             scheduler=cluster.scheduler_address, progress=False)
+        ran_on = client.run(lambda dask_worker: dask_worker.state.executed_count)
+    assert parallel.total == outcome.total == 24 and parallel.ran == 24
+    assert all(count > 0 for count in ran_on.values())  # both workers took chunks
+    a, b = load_results(out), load_results(tmp_path)
+    assert a.column("index").to_pylist() == list(range(24))
+    assert deterministic(a).equals(deterministic(b))
+    assert len(set(a.column("key").to_pylist())) == 24
+    # streamed: several part files, not one write at the end
+    assert len(list((tmp_path / ROWS_DIR).glob("part-*.parquet"))) >= 3
+
+
+def test_rows_are_the_simulation_metrics(serial):
+    table = load_results(serial[0]).to_pylist()
+    row = next(r for r in table if r["ok"] and r["model_error"] == 0.3 and r["seed"] == 1)
+    config = SweepConfig.from_dict(BASE)
+    scenario = config.plan[row["index"]].scenario
+    assert scenario["controller"] == row["controller"] and scenario["seed"] == 1
+    _, metrics = run(Scenario(**scenario))
+    for name in ("rms_joint_error_rad", "max_abs_torque_Nm", "max_pose_error_m"):
+        assert row[name] == metrics[name]
+
+
+def test_failing_rollouts_are_rows_with_reason(serial):
+    table = load_results(serial[0]).to_pylist()
+    line = [r for r in table if r["trajectory"] == "line"]
+    circle = [r for r in table if r["trajectory"] == "circle"]
+    assert len(line) == 12 and len(circle) == 12 and serial[1].failed == 12
+    assert all(r["ok"] and r["status"] == "ok" and r["reason"] is None for r in circle)
+    for r in line:
+        assert not r["ok"] and r["status"] == "unreachable"
+        assert r["error_type"] == "UnreachablePose" and "unreachable" in r["reason"]
+        assert r["rms_joint_error_rad"] is None
+
+
+def test_torque_limit_stops_a_rollout_and_the_sweep_goes_on(tmp_path):
+    raw = {"sweep": {"controllers": ["smc", "ctc"], "torque_limit": 2.0},
+           "scenario": {"duration": 0.02, "initial_error": 0.02}}
+    run_sweep(SweepConfig.from_dict(raw), tmp_path, workers=0, progress=False)
+    smc, ctc = load_results(tmp_path).to_pylist()
+    # on a 0.02 rad start error smc's switching term saturates (~3.6 N m), ctc needs ~0.7
+    assert (smc["status"], smc["error_type"]) == ("torque_limit", "SimulationError")
+    assert "exceeds the limit 2 N m" in smc["reason"] and smc["failure_time_s"] == 0.0
+    assert ctc["ok"] and ctc["max_abs_torque_Nm"] <= 2.0
+
+
+def _kill_config(path: Path) -> Path:
+    """A sweep of about 3 s of rollouts, whatever the speed of the physics path."""
+    probe = Scenario(duration=0.03, seed=99).to_dict()
+    run_rollout(0, "probe", "default", probe, None)  # imports, compiled kernels
+    started = time.perf_counter()
+    run_rollout(0, "probe", "default", probe, None)
+    per_rollout = time.perf_counter() - started
+    seeds = int(min(60, max(8, 1.0 / per_rollout)))  # 3 controllers
+    path.write_text(f'[sweep]\nname = "kill"\ncontrollers = ["ctc", "smc", "nn"]\n'
+                    f'seeds = {seeds}\nchunk = 1\nflush_rows = 1\n'
+                    f'[scenario]\nduration = 0.03\ndisturbance = "gaussian"\n')
+    return path
+
+
+def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
+    config_path = _kill_config(tmp_path / "kill.toml")
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rrr_pin.cli", "sweep", "--config", str(config_path),
+         "--out", str(out), "--workers", "1", "--no-report", "--no-progress"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((out / ROWS_DIR).glob("part-*.parquet"))) < 2:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "the sweep wrote no rows in 60 s"
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the CLI, its cluster and workers
+        proc.wait(timeout=30)
+        proc.stderr.close()
+    config = SweepConfig.load(config_path)
+    before = read_rows(out).column("key").to_pylist()
+    assert not (out / "results.parquet").exists(), "killed too late: the sweep had finished"
+    with pytest.raises(SweepError, match="does not exist: run the sweep"):
+        load_results(out)
+    assert 2 <= len(before) < len(config.plan)
+
+    assert main(["sweep", "--config", str(config_path), "--out", str(out), "--workers", "0",
+                 "--no-report", "--no-progress"]) == 2  # DIR is taken without --resume
+    assert main(["sweep", "--config", str(config_path), "--out", str(out), "--workers", "0",
+                 "--no-report", "--no-progress", "--resume"]) == 0
+    journal = [key for part in (out / ROWS_DIR).glob("part-*.parquet")
+               for key in pq.read_table(part, columns=["key"]).column("key").to_pylist()]
+    assert sorted(journal) == sorted(r.key for r in config.plan)  # each key run once
+    reference = tmp_path / "reference"
+    run_sweep(config, reference, workers=0, progress=False)
+    assert deterministic(load_results(out)).equals(deterministic(load_results(reference)))
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    (lambda c: c["sweep"].update(controllers=["pid"]), r"\[sweep\]\.controllers: .*ctc"),
+    (lambda c: c["sweep"].update(seeds=0), r"\[sweep\]\.seeds"),
+    (lambda c: c["sweep"].update(torque_limit=-1.0), r"\[sweep\]\.torque_limit"),
+    (lambda c: c["sweep"].update(speed=2), r"\[sweep\]\.speed: unknown key; allowed: chunk"),
+    (lambda c: c["sweep"].update(design="lhs"), r"\[sweep\]\.design: 'lhs'; allowed: grid"),
+    (lambda c: c["grid"].update(model_error=[0.0, -2.0]),
+     r"\[grid\]\.model_error = -2\.0: scenario\.model_error must be > -1"),
+    (lambda c: c["grid"].update(model_error=[0.1, 0.1]), r"\[grid\]\.model_error: duplicate"),
+    (lambda c: c["grid"].update(initial_error=[0.0]), r"\[grid\]\.initial_error: also fixed"),
+    (lambda c: c["grid"].update(gravity=[1]), r"\[grid\]\.gravity: unknown key"),
+    (lambda c: c["scenario"].update(disturbance="wind"),
+     r"\[scenario\]: scenario\.disturbance = 'wind'; allowed: none, gaussian"),
+    (lambda c: c.update(gains={"ctc": {"kpp": 1.0}}),
+     r"\[gains\.ctc\]\.kpp: unknown key; allowed: kp, kv"),
+    (lambda c: c.update(gain_grid={"ctc": {"kp": [100.0, -1.0]}}),
+     r"\[gain_grid\.ctc\] kp=-1\.0: kp: expected positive"),
+    (lambda c: c.update(random={"samples": 3}), r"\[random\]: given but \[sweep\]\.design"),
+    (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
+                c.update(random={"samples": 4, "model_error": {"uniform": [0.3, 0.1]}})),
+     r"\[random\]\.model_error\.uniform: expected \[lo, hi\] with lo <= hi"),
+    (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
+                c.update(random={"samples": 0})), r"\[random\]\.samples"),
+])
+def test_bad_config_names_the_field(edit, match):
+    raw = copy.deepcopy(BASE)
+    edit(raw)
+    with pytest.raises(SweepConfigError, match=match):
+        SweepConfig.from_dict(raw)
+
+
+def test_cli_bad_config_file_exits_2_naming_the_field(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('[sweep]\ncontrollers = ["ctc"]\n[grid]\ncontrol_rate = [1000.0, 0.0]\n')
+    assert main(["sweep", "--config", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "[grid].control_rate = 0.0" in err and "must be > 0 Hz" in err
+    path.write_text("[sweep\n")
+    assert main(["sweep", "--config", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "not valid TOML" in capsys.readouterr().err
+
+
+def test_other_sweep_in_the_directory_is_refused(serial):
+    other = copy.deepcopy(BASE)
+    other["sweep"]["seeds"] = 3
+    with pytest.raises(SweepError, match="holds another sweep"):
+        run_sweep(SweepConfig.from_dict(other), serial[0], workers=0, resume=True)
+
+
+def test_random_design_gives_every_controller_the_same_draws():
+    raw = {"sweep": {"design": "random", "controllers": ["ctc", "nn"], "seeds": [3]},
+           "random": {"samples": 5, "seed": 7, "model_error": {"uniform": [-0.2, 0.4]},
+                      "disturbance": {"choice": ["none", "gaussian"]}},
+           "gain_grid": {"nn": {"kp0": [500.0, 800.0]}}}
+    plan = SweepConfig.from_dict(raw).plan
+    assert len(plan) == 5 * (1 + 2)
+    draws = [r.scenario["model_error"] for r in plan]
+    assert all(-0.2 <= d <= 0.4 for d in draws) and len(set(draws)) == 5
+    for point in range(5):
+        group = plan[3 * point:3 * point + 3]
+        assert [r.scenario["controller"] for r in group] == ["ctc", "nn", "nn"]
+        assert [r.variant for r in group] == ["default", "kp0=500.0", "kp0=800.0"]
+        assert len({(r.scenario["model_error"], r.scenario["disturbance"]) for r in group}) == 1
+    assert [r.key for r in SweepConfig.from_dict(raw).plan] == [r.key for r in plan]
+
+
+def test_intervals_are_the_textbook_ones():
+    values = [1.0, 2.0, 4.0, 7.0]
+    mean, low, high = t_interval(values)
+    expected = stats.t.interval(0.95, 3, loc=np.mean(values), scale=stats.sem(values))
+    assert mean == 3.5 and np.allclose((low, high), expected)
+    assert math.isnan(t_interval([1.0])[1])
+    # Wilson 95 % intervals as tabulated (Newcombe 1998, Table I)
+    assert np.allclose(wilson_interval(0, 10), (0.0, 0.2775), atol=1e-4)
+    assert np.allclose(wilson_interval(5, 10), (0.2366, 0.7634), atol=1e-4)
+
+
+def test_report_summarises_each_group(serial):
+    out = serial[0]
+    path = write_report(out, "test")
+    table = load_results(out).to_pylist()
+    summary = summarize(load_results(out))
+    assert len(summary) == 3 * 2 * 2  # controller x model_error x trajectory
+    for entry in summary:
+        rows = [r for r in table if all(r[k] == entry[k] for k in
+                                        ("controller", "model_error", "trajectory"))]
+        ok = [r["rms_joint_error_rad"] for r in rows if r["ok"]]
+        assert entry["n"] == len(rows) == 2 and entry["successes"] == len(ok)
+        if ok:
+            assert entry["rms_joint_error_rad_mean"] == pytest.approx(np.mean(ok))
+    text = path.read_text()
+    assert "| ctc | default | circle | 0.3 | 2/2 [0.34, 1.00] |" in text
+    assert "| nn | unreachable | UnreachablePose | 4 |" in text
+    for name in ("errors_box.png", "error_vs_model_error.png", "summary.csv"):
+        assert (out / name).stat().st_size > 1000 or name == "summary.csv"
+    assert pq.read_metadata(out / "results.parquet").num_rows == 24
