@@ -95,6 +95,8 @@ class ForwardKinematicsError(RrrPinError, RuntimeError):
 
 
 def _short(value) -> str:
+    if value is None or isinstance(value, (str, bytes)):
+        return repr(value)[:80]
     try:
         return np.array2string(np.asarray(value, dtype=float), precision=6, separator=", ")
     except (TypeError, ValueError):

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
-import tomllib
 
 
 def _check_positive(owner: str, name: str, value: float, upper: float = math.inf) -> None:
@@ -105,14 +106,16 @@ class RobotParams:
         ):
             if not isinstance(getattr(self, name), kind):
                 raise ValueError(f"params.{name} must be a {kind.__name__}")
-        mode = tuple(self.working_mode)
-        if len(mode) != 3 or any(m not in (-1, 1) or isinstance(m, bool) for m in mode):
+        mode = _tuple_or_empty(self.working_mode)
+        if len(mode) != 3 or any(
+            not isinstance(m, Real) or isinstance(m, bool) or m not in (-1, 1) for m in mode
+        ):
             raise ValueError(
                 "params.working_mode must be three values, each +1 or -1; "
                 f"got {self.working_mode!r}"
             )
         object.__setattr__(self, "working_mode", tuple(int(m) for m in mode))
-        gravity = tuple(self.gravity)
+        gravity = _tuple_or_empty(self.gravity)
         if len(gravity) != 3 or not all(
             isinstance(g, (int, float)) and math.isfinite(g) for g in gravity
         ):
@@ -170,7 +173,7 @@ class RobotParams:
 
     def with_inertia_error(self, fraction: float, name: str | None = None) -> RobotParams:
         """Return the same geometry with every mass and inertia multiplied by (1 + fraction)."""
-        if not math.isfinite(fraction) or fraction <= -1.0:
+        if not isinstance(fraction, Real) or not math.isfinite(fraction) or fraction <= -1:
             raise ValueError(f"inertia error fraction must be finite and > -1; got {fraction!r}")
         k = 1.0 + fraction
 
@@ -245,6 +248,14 @@ class RobotParams:
             return cls.from_dict(data)
         except TypeError as exc:
             raise ValueError(f"{path}: {exc}") from None
+
+
+def _tuple_or_empty(value) -> tuple:
+    """Return tuple(value), or () when value is not iterable (then validation rejects it)."""
+    try:
+        return tuple(value)
+    except TypeError:
+        return ()
 
 
 def _sub(kind, name: str, value):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from numbers import Real
 
 import numpy as np
 
@@ -230,10 +231,18 @@ def sample(robot_or_params, trajectory, times) -> Reference:
     return Reference(times, X, dX, ddX, q, dq, ddq)
 
 
+MAX_TIME_SAMPLES = 2_000_000
+"""Most instants a time grid may hold (2000 s at 1 kHz): a larger duration x rate (a rate
+typed in mHz, a duration in ms) would exhaust memory in `sample` instead of failing."""
+
+
 def time_grid(duration: float, rate: float) -> np.ndarray:
     """Return the control instants 0, 1/rate, ..., duration [s] (duration rounded to a step)."""
-    if not (math.isfinite(duration) and duration > 0):
+    if not (isinstance(duration, Real) and math.isfinite(duration) and duration > 0):
         raise InvalidInput("duration", duration, "a finite positive number of seconds")
-    if not (math.isfinite(rate) and rate > 0):
+    if not (isinstance(rate, Real) and math.isfinite(rate) and rate > 0):
         raise InvalidInput("rate", rate, "a finite positive rate [Hz]")
+    if duration * rate > MAX_TIME_SAMPLES:
+        raise InvalidInput("rate", rate, f"duration x rate at most {MAX_TIME_SAMPLES:.0e} "
+                           f"instants; {duration:g} s at this rate gives {duration * rate:.3g}")
     return np.arange(round(duration * rate) + 1) / rate

@@ -206,7 +206,10 @@ def write_urdf(params: RobotParams, path: str | Path) -> Path:
 
 def read_closures(urdf_text: str) -> list[LoopClosure]:
     """Return the loop closures declared in a URDF text by our custom element."""
-    root = ET.fromstring(urdf_text)
+    try:
+        root = ET.fromstring(urdf_text)
+    except (ET.ParseError, TypeError) as exc:
+        raise ValueError(f"not a URDF text (XML): {exc}") from None
     closures = []
     for element in root.iter(f"{{{NAMESPACE}}}loop_closure"):
         axes = tuple(element.get("axes", "x y z").split())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InvalidInput
+from ..errors import InvalidInput, as_vector
 
 
 def diagonal_gain(name: str, value, allow_zero: bool = False) -> np.ndarray:
@@ -40,7 +40,7 @@ class Controller:
 
     def reset(self, pose=None) -> None:
         """Forget internal state; `pose` is the warm start of the model's FK [m, m, rad]."""
-        self._pose = self.model.params.nominal_pose if pose is None else np.array(pose, float)
+        self._pose = self.model.params.nominal_pose if pose is None else as_vector("pose", pose, 3)
 
     def terms(self, q_active, dq_active):
         """Return the model's (M_hat, h_hat) at the measured state, warm-started FK."""
@@ -50,10 +50,16 @@ class Controller:
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d) -> np.ndarray:
         """Return the actuator torques (3,) [N m] for the measured state (q_active [rad],
         dq_active [rad/s]) and the reference (q_d [rad], dq_d [rad/s], ddq_d [rad/s^2])."""
-        e = q_d - q_active
-        de = dq_d - dq_active
+        q_active = as_vector("q_active", q_active, 3)
+        dq_active = as_vector("dq_active", dq_active, 3)
+        e = as_vector("q_d", q_d, 3) - q_active
+        de = as_vector("dq_d", dq_d, 3) - dq_active
         M_hat, h_hat = self.terms(q_active, dq_active)
-        return M_hat @ self._command(e, de, ddq_d) + h_hat
+        tau = M_hat @ self._command(e, de, as_vector("ddq_d", ddq_d, 3)) + h_hat
+        if not np.all(np.isfinite(tau)):
+            raise InvalidInput("tau", tau, "finite torques: the gains or the errors are too "
+                               "large, the control law overflowed")
+        return tau
 
     def _command(self, e, de, ddq_d) -> np.ndarray:
         """Return the commanded joint acceleration q'' [rad/s^2]."""

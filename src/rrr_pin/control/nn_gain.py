@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InvalidInput, as_vector
 from .base import Controller, diagonal_gain
 
 
@@ -71,12 +72,16 @@ class NeuralGainTuning(Controller):
         return ddq_d + sigmoid_output(self.kp * e + self.kv * de, self.yg)
 
     def update(self, q_active, dq_active, q_d, dq_d, dt):
-        e = q_d - q_active
-        de = dq_d - dq_active
+        e = as_vector("q_d", q_d, 3) - as_vector("q_active", q_active, 3)
+        de = as_vector("dq_d", dq_d, 3) - as_vector("dq_active", dq_active, 3)
         slope = sigmoid_slope_factor(self.kp * e + self.kv * de, self.yg)
         scale = dt if self.per_second else 1.0
-        self.kp = self.kp + scale * self.mu_p * e * e * slope
-        self.kv = self.kv + scale * self.mu_v * e * de * slope
+        kp = self.kp + scale * self.mu_p * e * e * slope
+        kv = self.kv + scale * self.mu_v * e * de * slope
+        if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kv))):
+            raise InvalidInput("q_d", q_d, "tracking errors small enough for the gain update "
+                               "(18)-(20) to stay finite")
+        self.kp, self.kv = kp, kv
 
     @property
     def gains(self):

@@ -1,0 +1,220 @@
+"""The serial driver's error paths and the mirroring loop, against the pure-Python emulator.
+
+The emulator (rrr_pin.servo_emulator) is a real pty: pyserial opens it like a USB port, and
+the faults are real bytes (or their absence) on it. The real firmware is tested in
+test_servo_firmware.py.
+"""
+
+import csv
+
+import numpy as np
+import pytest
+
+from rrr_pin import Robot, trajectory
+from rrr_pin.cli import main
+from rrr_pin.errors import InvalidInput
+from rrr_pin.servo import ServoLink
+from rrr_pin.servo_calibration import Calibration
+from rrr_pin.servo_emulator import ServoEmulator
+from rrr_pin.servo_mirror import LOG_COLUMNS, mirror, plan_mirroring
+from rrr_pin.servo_protocol import (
+    ServoDisconnected,
+    ServoProtocolError,
+    ServoRefused,
+    ServoTimeout,
+)
+
+SHORT = 0.15  # [s] for the tests that wait for a timeout; the others allow for a loaded CI
+
+
+def connect(board, timeout=2.0, **kwargs):
+    return ServoLink.open(board.port, boot_wait=0.0, timeout=timeout, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def line_plan():
+    robot = Robot.from_profile("prototype")
+    # a short line keeps the real-time runs fast
+    return plan_mirroring(robot, trajectory.line(duration=1.0), Calibration.load(),
+                          rate_hz=50.0)
+
+
+def test_handshake_retries_while_the_board_boots():
+    with ServoEmulator(boot_lines=2) as board:
+        link = connect(board)
+        assert link.firmware.startswith("rrr_servo ")
+        assert board.received == ["H 1", "H 2", "H 3"]  # two lost to the "bootloader"
+        link.close()
+
+
+def test_handshake_retries_after_noise():
+    with ServoEmulator(garble={1}) as board:  # e.g. bytes from the reset
+        link = connect(board)
+        assert link.firmware.startswith("rrr_servo ") and board.received == ["H 1", "H 2"]
+        link.close()
+
+
+def test_handshake_gives_up_with_a_clear_error():
+    with ServoEmulator(boot_lines=100) as board:
+        with pytest.raises(ServoTimeout, match=r"5 attempts\): is the rrr_servo firmware"):
+            connect(board, timeout=SHORT)
+
+
+def test_opening_a_missing_port_is_a_disconnection():
+    with pytest.raises(ServoDisconnected, match="/dev/no-such-uno: cannot open it"):
+        ServoLink.open("/dev/no-such-uno", boot_wait=0.0)
+
+
+def test_lost_reply_times_out_naming_the_last_ack_and_the_link_goes_on():
+    with ServoEmulator(drop={3}) as board:
+        link = connect(board, timeout=SHORT)
+        link.send_pulses((1000, 1500, 2000))  # seq 2
+        with pytest.raises(ServoTimeout, match=r"no reply to 'Q 3' within 0.15 s \(last "
+                           r"acknowledged: OK 2 T 1000 1500 2000 1000 1500 2000\)") as info:
+            link.query()
+        assert info.value.last_ack.seq == 2
+        assert link.query().targets_us == (1000, 1500, 2000)
+
+
+def test_duplicated_reply_is_recognised_and_skipped():
+    with ServoEmulator(duplicate={2}) as board:
+        link = connect(board)
+        link.send_pulses((1100, 1500, 1900))
+        state = link.query()  # reads the duplicate of seq 2 first
+        assert link.skipped == 1
+        assert state.outputs_us == (1100, 1500, 1900)
+        assert link.last_ack.seq == 3
+
+
+def test_garbage_is_a_protocol_error():
+    with ServoEmulator(garble={3}) as board:
+        link = connect(board)
+        link.send_pulses((1200, 1500, 1800))
+        with pytest.raises(ServoProtocolError, match=r"answer to 'T 3 1300 1500 1700' is "
+                           r"garbage \(last acknowledged: OK 2 T"):
+            link.send_pulses((1300, 1500, 1700))
+
+
+def test_reply_to_an_unknown_sequence_number_is_a_protocol_error():
+    with ServoEmulator() as board:
+        link = connect(board)
+        link.port.write(b"Q 40000\n")  # someone else talks on the port: its reply is foreign
+        with pytest.raises(ServoProtocolError, match="answers sequence number 40000"):
+            link.query()
+
+
+def test_port_vanishing_mid_run_is_a_disconnection():
+    with ServoEmulator(vanish_at=3) as board:
+        link = connect(board)
+        link.send_pulses((1000, 1500, 2000))
+        with pytest.raises(ServoDisconnected, match=rf"serial port {board.port}: lost .*"
+                           r"last acknowledged: OK 2 T"):
+            link.send_pulses((1010, 1500, 1990))
+
+
+def test_refused_command_carries_the_boards_reason():
+    with ServoEmulator() as board:
+        link = connect(board)
+        with pytest.raises(ServoRefused, match=r"board refused 'T 2 2600 1500 1500': RANGE "
+                           r"value 1 is 2600, allowed 500..2500") as info:
+            link.send_pulses((2600, 1500, 1500))
+        assert info.value.code == "RANGE" and info.value.last_ack.command == "H"
+
+
+def test_fractional_or_nan_values_are_refused_before_sending():
+    with ServoEmulator() as board:
+        link = connect(board)
+        for bad in ((1500.5, 1500, 1500), (float("nan"), 1500, 1500)):
+            with pytest.raises(InvalidInput, match="pulses_us: expected whole numbers"):
+                link.send_pulses(bad)
+        assert board.received == ["H 1"]
+
+
+def test_mirroring_streams_every_sample_and_logs_acks(tmp_path, line_plan):
+    log_path = tmp_path / "log.csv"
+    with ServoEmulator() as board:
+        link = connect(board)
+        record = mirror(line_plan, link, log_path=log_path, settle_s=0.0)
+        targets = [line for line in board.received if line.startswith("T ")]
+    assert board.received[1:3] == ["R 2 667 667 667", "W 3 1000"]
+    assert len(targets) == len(line_plan.time) + 1  # + the move to the start pose
+    np.testing.assert_array_equal(record.acked_us, line_plan.pulses_us)
+    np.testing.assert_array_equal(record.final.outputs_us, line_plan.pulses_us[-1])
+    with open(log_path) as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == LOG_COLUMNS and len(rows) == len(line_plan.time)
+    theta_cmd = [float(rows[-1][f"theta_cmd_deg_{i}"]) for i in (1, 2, 3)]
+    theta_ack = [float(rows[-1][f"theta_ack_deg_{i}"]) for i in (1, 2, 3)]
+    np.testing.assert_allclose(theta_ack, theta_cmd, atol=0.5 / 11.111 + 1e-3)
+    # streamed at the fixed rate on the wall clock (a loaded host may pause it, never rush it)
+    period = 1.0 / line_plan.rate_hz
+    assert np.median(np.diff(record.sent_s)) == pytest.approx(period, rel=0.1)
+    assert record.sent_s[-1] >= (len(line_plan.time) - 1) * period - 0.005
+
+
+def test_ctrl_c_holds_the_servos_where_they_are(line_plan):
+    def interrupt_halfway(fraction):
+        if fraction >= 0.5:
+            raise KeyboardInterrupt
+
+    with ServoEmulator() as board:
+        link = connect(board)
+        with pytest.raises(KeyboardInterrupt):
+            mirror(line_plan, link, progress=interrupt_halfway, settle_s=0.0)
+        assert board.received[-1].startswith("S ")
+        assert board.received[-2].startswith("T ")
+
+
+def test_too_fast_a_trajectory_is_refused_before_streaming(line_plan):
+    robot = Robot.from_profile("prototype")
+    with pytest.raises(InvalidInput, match=r"limb 3 moves that fast"):
+        plan_mirroring(robot, trajectory.line(duration=1.0), Calibration.load(),
+                       speed_deg_s=30.0)
+
+
+def test_dry_run_prints_commands_ending_at_the_ik_of_p2(capsys, tmp_path):
+    status = main(["servo", "--dry-run", "--log", str(tmp_path / "dry.csv")])
+    assert status == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 101 and lines[0].startswith("T 1 ")
+    robot = Robot.from_profile("prototype")
+    end = Calibration.load().pulses_us(robot.inverse_kinematics([0.215, 0.101, 0.0]))
+    assert lines[-1] == "T 101 " + " ".join(map(str, end))
+
+
+def test_servo_without_port_or_dry_run_is_an_error(capsys):
+    assert main(["servo"]) == 2
+    assert "--port PORT is needed" in capsys.readouterr().err
+
+
+def test_viewer_shows_each_sample_in_step_and_ends_at_p2(line_plan):
+    from rrr_pin.viewer import Viewer
+
+    shown = []
+
+    class Recording(Viewer):  # the real Meshcat viewer; we only note what it was told
+        def display(self, q_active, pose=None):
+            shown.append(len(board.received))
+            return super().display(q_active, pose)
+
+    with ServoEmulator() as board, Recording(Robot.from_profile("prototype")) as viewer:
+        link = connect(board)
+        shown.clear()  # the viewer displays a first pose when it starts
+        mirror(line_plan, link, viewer=viewer, settle_s=0.0)
+        np.testing.assert_allclose(viewer.pose, [0.215, 0.101, 0.0], atol=1e-9)
+    # sample k is displayed after its T command was acknowledged, before the next one is sent
+    assert len(shown) == len(line_plan.time)
+    for k, count in enumerate(shown):
+        last = board.received[count - 1].split()
+        assert last[0] == "T" and last[2:] == [str(p) for p in line_plan.pulses_us[k]]
+        # the move to the start pose, then samples 0..k
+        assert sum(line.startswith("T ") for line in board.received[:count]) == k + 2
+
+
+def test_dry_run_with_view_serves_the_viewer(capsys, tmp_path):
+    status = main(["servo", "--dry-run", "--view", "--rate", "20", "--log",
+                   str(tmp_path / "dry.csv")])
+    assert status == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("http://127.0.0.1:")
+    assert len(out) == 1 + 41 and out[-1].startswith("T 41 ")

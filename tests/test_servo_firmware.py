@@ -1,0 +1,272 @@
+"""The real firmware (firmware/rrr_servo) on a simulated ATmega328P (simavr, firmware/sim).
+
+The sketch is compiled with Debian's arduino-builder, the harness with gcc against libsimavr;
+the driver talks to the firmware over the harness's pty, and the harness logs every edge on
+D9/D10/D11 in simulated CPU cycles, so pulse widths and rates are measured in simulated time.
+"""
+
+import os
+import select
+import shutil
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import require
+
+from rrr_pin import Robot
+from rrr_pin.cli import main
+from rrr_pin.servo import ServoLink
+from rrr_pin.servo_calibration import Calibration, ServoCalibration
+from rrr_pin.servo_protocol import ErrorReply, ServoRefused, parse_line
+
+ROOT = Path(__file__).resolve().parents[1]
+BUILD = ROOT / "firmware" / "build"
+ELF = BUILD / "sketch" / "rrr_servo.ino.elf"
+HARNESS = BUILD / "rrr_sim"
+CPU_HZ = 16e6
+PINS = (9, 10, 11)
+APT = ("gcc-avr avr-libc binutils-avr arduino-core-avr arduino-builder simavr libsimavr-dev "
+       "libsimavrparts1")
+P1, P2 = (0.175, 0.101, 0.0), (0.215, 0.101, 0.0)
+
+
+@pytest.fixture(scope="module")
+def built():
+    for tool in ("avr-gcc", "arduino-builder", "simavr", "make", "gcc"):
+        require(shutil.which(tool) is not None, f"{tool} not installed (apt-get install {APT})")
+    require(Path("/usr/include/simavr/parts/uart_pty.h").exists(),
+            f"libsimavr-dev not installed (apt-get install {APT})")
+    result = subprocess.run(["make", "-C", str(ROOT / "firmware" / "sim")],
+                            capture_output=True, text=True, timeout=180)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert ELF.exists() and HARNESS.exists()
+
+
+@dataclass
+class SimBoard:
+    process: subprocess.Popen
+    pty: str
+    log_path: Path
+
+    simulated_s: float = 0.0  # how long the simulation ran, once stopped [s]
+
+    def stop(self) -> dict:
+        """Stop the simulation; return {pin: (rise time [s], width [us]) arrays}."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+        output = self.process.communicate(timeout=10)[0].decode()
+        speed = [line.split() for line in output.splitlines() if line.startswith("SPEED ")]
+        self.simulated_s = float(speed[-1][1])
+        return pulses(self.log_path)
+
+
+@pytest.fixture
+def board(built, tmp_path):
+    log_path = tmp_path / "pulses.txt"
+    process = subprocess.Popen([str(HARNESS), "-l", str(log_path), str(ELF)],
+                               stdout=subprocess.PIPE)
+    deadline, output, pty = time.monotonic() + 10, b"", None
+    while pty is None and time.monotonic() < deadline and process.poll() is None:
+        if select.select([process.stdout], [], [], 0.5)[0]:
+            output += os.read(process.stdout.fileno(), 4096)
+            pty = next((line.split()[1].decode() for line in output.splitlines()
+                        if line.startswith(b"PTY ")), None)
+    assert pty is not None, f"the harness printed no PTY line: {output!r}"
+    sim = SimBoard(process, pty, log_path)
+    yield sim
+    if process.poll() is None:
+        process.kill()
+        process.communicate()
+
+
+def pulses(log_path) -> dict:
+    """Pair rising and falling edges of each servo pin from the harness's log."""
+    edges = np.loadtxt(log_path, dtype=np.int64, ndmin=2)
+    found = {}
+    for pin in PINS:
+        mine = edges[edges[:, 1] == pin]
+        rises = np.flatnonzero(mine[:-1, 2] == 1)
+        rises = rises[mine[rises + 1, 2] == 0]
+        found[pin] = np.column_stack([mine[rises, 0] / CPU_HZ,
+                                      (mine[rises + 1, 0] - mine[rises, 0]) / (CPU_HZ / 1e6)])
+    return found
+
+
+def simulated_now(board) -> float:
+    """Simulated time [s] of the last line in the log (the harness adds one every 10 ms)."""
+    with open(board.log_path, "rb") as f:
+        lines = f.read().splitlines()
+    complete = [line for line in lines[-3:] if len(line.split()) == 3]
+    return int(complete[-1].split()[0]) / CPU_HZ if complete else 0.0
+
+
+def within_rate(width, rate: float, frames: int = 10) -> bool:
+    """True if no window of `frames` frames changes more than the rate allows [us/s], give or
+    take the jitter of the two pulses at its ends (8 us each)."""
+    change = np.abs(width[frames:] - width[:-frames])
+    return bool(np.all(change <= rate * frames * 0.020 + 16.0))
+
+
+def wait_simulated(board, seconds: float) -> None:
+    """Sleep until `seconds` [s] of simulated time passed (the host may be slower than real
+    time on a loaded machine, so wall-clock sleeps would not say how far the board got)."""
+    target, deadline = simulated_now(board) + seconds, time.monotonic() + 30
+    while simulated_now(board) < target:
+        assert time.monotonic() < deadline, "the simulation stalled"
+        time.sleep(0.02)
+
+
+def connect(board) -> ServoLink:
+    return ServoLink.open(board.pty, boot_wait=0.0, timeout=0.5)
+
+
+def raw(link, line: str):
+    """Send one hand-written line; return the parsed reply."""
+    link.port.write((line + "\n").encode())
+    return parse_line(link.port.readline().decode().rstrip("\n"))
+
+
+def test_handshake_sequence_numbers_and_refusals(board):
+    link = connect(board)
+    assert link.firmware == "rrr_servo 1.0.0"
+    assert link.last_ack.values == (3, 500, 2500, 20000)  # channels, pulse range, frame [us]
+    for limits in ((500, 2500, 1500), (2500, 500, 1500)):
+        assert link.send_pulses(limits).values[:3] == limits
+    with pytest.raises(ServoRefused, match=r"RANGE value 1 is 499, allowed 500..2500"):
+        link.send_pulses((499, 1500, 1500))
+    with pytest.raises(ServoRefused, match=r"RANGE value 3 is 2501, allowed 500..2500"):
+        link.send_pulses((1500, 1500, 2501))
+    with pytest.raises(ServoRefused, match=r"RANGE value 2 is 0, allowed 1..65535"):
+        link.set_rate((667, 0, 667))
+    with pytest.raises(ServoRefused, match=r"RANGE value 1 is 60001, allowed 0..60000"):
+        link.set_watchdog(60001)
+    seqs = [link.query().targets_us and link.last_ack.seq for _ in range(5)]
+    assert seqs == list(range(seqs[0], seqs[0] + 5))
+    # a refused command changed nothing
+    assert link.query().targets_us == (2500, 500, 1500)
+    assert raw(link, "T 900 1 2") == ErrorReply(900, "SYNTAX", "expected 3 values, got 2")
+    assert raw(link, "T 901 15OO 1500 1500") == ErrorReply(
+        901, "SYNTAX", "value 1 is not an integer 0..65535")
+    assert raw(link, "Z 902").code == "UNKNOWN"
+    assert raw(link, "Q") == ErrorReply(None, "SYNTAX",
+                                        "expected <command> <seq 0..65535> [values]")
+    assert raw(link, "T 903 " + "1" * 50) == ErrorReply(
+        None, "TOOLONG", "lines are at most 47 characters")
+    link.close()
+    board.stop()
+
+
+def test_stop_holds_and_detach_ends_the_pulses(board):
+    link = connect(board)
+    link.set_rate((100, 100, 100))
+    link.send_pulses((1000, 1500, 2000))
+    link.send_pulses((2000, 1500, 1000))  # 10 s of travel
+    wait_simulated(board, 0.2)
+    held = link.stop()
+    state = link.query()
+    assert state.settled and state.outputs_us == held and 1010 < held[0] < 1040
+    wait_simulated(board, 0.1)
+    link.detach()
+    assert link.query().attached_mask == 0
+    time.sleep(0.5)
+    measured = board.stop()
+    t, width = measured[9].T
+    assert np.all(np.abs(width[-5:] - held[0]) <= 1.0)  # held until detached
+    last_fall = max(measured[pin][-1, 0] + measured[pin][-1, 1] / 1e6 for pin in PINS)
+    assert board.simulated_s - last_fall > 0.06  # then no pulse for several frames
+
+
+def test_pulse_widths_follow_the_calibration(board):
+    calibration = Calibration((  # three different servos, so a swapped channel shows
+        ServoCalibration(1, 1500, -15.0, 1, 11.111, -95.0, 65.0, 600, 2400),
+        ServoCalibration(2, 1400, 105.0, -1, 10.0, 25.0, 185.0, 600, 2400),
+        ServoCalibration(3, 1600, -120.0, 1, 12.5, -200.0, -40.0, 600, 2400),
+    ))
+    q_active = Robot.from_profile("prototype").inverse_kinematics(P2)
+    commanded = calibration.pulses_us(q_active)
+    link = connect(board)
+    link.send_pulses(commanded)
+    wait_simulated(board, 0.3)
+    measured = board.stop()
+    widths = np.array([np.median(measured[pin][:, 1]) for pin in PINS])
+    np.testing.assert_allclose(widths, commanded, atol=1.0)
+    np.testing.assert_allclose(calibration.joint_angles(widths), q_active, atol=np.radians(0.1))
+    rises = measured[9][:, 0]
+    assert len(rises) >= 10
+    assert abs(np.median(np.diff(rises)) - 0.020) < 2e-6  # 20 ms frames
+    # in each frame the channels follow each other: D10 rises as D9 falls, D11 as D10 falls
+    for first, second in ((9, 10), (10, 11)):
+        rise, width = measured[first].T
+        fall = rise + width / 1e6
+        following = measured[second][:, 0]
+        after = following[np.minimum(np.searchsorted(following, rise), len(following) - 1)]
+        gap = (after - fall)[after > rise]
+        assert len(gap) >= 10 and np.all(np.abs(gap) < 5e-6)
+
+
+def test_rate_limit_holds_in_simulated_time(board):
+    link = connect(board)
+    rates = (667, 1000, 2000)  # [us/s]: 60 deg/s at 11.1 us/deg, and faster ones
+    link.set_rate(rates)
+    link.set_watchdog(0)
+    link.send_pulses((1000, 1000, 1800))  # first target: taken at once
+    wait_simulated(board, 0.1)
+    link.send_pulses((1400, 1400, 1000))
+    link.wait_settled(timeout=10.0)
+    wait_simulated(board, 0.1)
+    measured = board.stop()
+    for pin, rate, (start, end) in zip(PINS, rates, ((1000, 1400), (1000, 1400), (1800, 1000)),
+                                       strict=True):
+        t, width = measured[pin].T
+        ramp = (width > min(start, end) + 20) & (width < max(start, end) - 20)
+        slope = np.polyfit(t[ramp], width[ramp], 1)[0]
+        assert slope == pytest.approx(np.sign(end - start) * rate, rel=0.02)
+        assert within_rate(width, rate)  # nowhere faster (the slope says: and not slower)
+        # the ramp takes |end - start| / rate of simulated time
+        moving = np.flatnonzero(np.abs(width - start) > 3)[0], np.flatnonzero(
+            np.abs(width - end) <= 1)[0]
+        assert t[moving[1]] - t[moving[0]] == pytest.approx(abs(end - start) / rate, abs=0.045)
+
+
+def test_watchdog_holds_the_servos_when_commands_stop(board):
+    link = connect(board)
+    link.set_rate((400, 400, 400))
+    link.set_watchdog(300)
+    link.send_pulses((1000, 1500, 2000))
+    link.send_pulses((2000, 1500, 1000))  # 2.5 s of travel, but no command after it
+    wait_simulated(board, 0.7)
+    state = link.query()
+    assert state.watchdog_tripped and state.settled and state.attached_mask == 7
+    assert 1050 < state.outputs_us[0] < 1250
+    measured = board.stop()
+    t, width = measured[9].T
+    start = t[np.flatnonzero(width > 1003)[0]]
+    held = t[np.flatnonzero(width >= width[-1] - 1)[0]]
+    assert held - start == pytest.approx(0.300, abs=0.045)  # the watchdog time, simulated
+    assert np.all(np.abs(width[t > held] - width[-1]) <= 1.0)  # held, still pulsing
+    assert t[-1] - held > 0.3
+
+
+def test_mirroring_the_line_ends_at_the_ik_of_p2(board, tmp_path, capsys):
+    log_path = tmp_path / "servo_log.csv"
+    status = main(["servo", "--port", board.pty, "--profile", "prototype", "--trajectory",
+                   "line", "--boot-wait", "0", "--settle", "0.2", "--log", str(log_path)])
+    assert status == 0, capsys.readouterr().err
+    wait_simulated(board, 0.3)  # the servos stay at the end pose: look at it
+    measured = board.stop()
+    calibration = Calibration.load()
+    robot = Robot.from_profile("prototype")
+    for pose, frames in ((P1, slice(1, 8)), (P2, slice(-10, None))):
+        expected = calibration.pulses_us(robot.inverse_kinematics(pose))
+        widths = [np.median(measured[pin][frames, 1]) for pin in PINS]
+        np.testing.assert_allclose(widths, expected, atol=1.0)
+    for pin in PINS:  # never faster than the 60 deg/s rate limit
+        assert within_rate(measured[pin][:, 1], 667.0)
+    log = np.genfromtxt(log_path, delimiter=",", names=True)
+    for i in (1, 2, 3):
+        np.testing.assert_array_equal(log[f"pulse_ack_us_{i}"], log[f"pulse_cmd_us_{i}"])
