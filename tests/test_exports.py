@@ -16,10 +16,10 @@ from rrr_pin.exports import (
     EQUALITY_SOLIMP,
     EQUALITY_SOLREF,
     MujocoError,
-    MujocoPlant,
     mjcf_string,
     write_mjcf,
 )
+from rrr_pin.mujoco_plant import MujocoPlant
 
 try:
     import mujoco

@@ -449,6 +449,7 @@ def test_urdf_loaders(cut, noise, garble):
 @FUZZ
 @given(st.integers(0, 4000), st.binary(max_size=30), st.booleans())
 def test_result_loader(tmp_path_factory, cut, noise, garble):
+    from rrr_pin.playback import Playback
     from rrr_pin.simulate import SimulationResult
 
     folder = tmp_path_factory.mktemp("loaders")
@@ -458,6 +459,9 @@ def test_result_loader(tmp_path_factory, cut, noise, garble):
     result, _ = call("SimulationResult.load", SimulationResult.load, path)
     if result is not None and cut >= len(valid) and not garble:
         assert result.time.shape[0] == 11
+    motion, _ = call("Playback.load", Playback.load, path)
+    if motion is not None and cut >= len(valid) and not garble:
+        assert motion.time.shape[0] == 11
 
 
 @FUZZ
@@ -620,7 +624,7 @@ def quiet_mujoco():
 @settings(FUZZ, max_examples=200)
 @given(states(), rate_vectors, st.floats(1e-5, 0.05) | floats_any | junk)
 def test_mujoco_plant(quiet_mujoco, state, tau, dt):
-    from rrr_pin.exports import MujocoPlant
+    from rrr_pin.mujoco_plant import MujocoPlant
 
     plant = _PLANTS.setdefault("paper", MujocoPlant())
     q_active, dq_active, pose = state
@@ -657,38 +661,3 @@ def test_empty_lists_reach_the_named_error():
         PAPER.terms(q_active, [])
 
 
-# defects found in modules this file does not own ---------------------------------------
-def _playback_empty_file(tmp_path):
-    from rrr_pin.playback import Playback
-
-    (tmp_path / "empty.npz").write_bytes(b"")
-    return Playback.load(tmp_path / "empty.npz")
-
-
-def _playback_garbage_file(tmp_path):
-    from rrr_pin.playback import Playback
-
-    (tmp_path / "garbage.npz").write_bytes(b"PK\x03\x04 not a zip at all")
-    return Playback.load(tmp_path / "garbage.npz")
-
-
-KNOWN_DEFECTS = {
-    # playback.py: np.load raises EOFError / zipfile.BadZipFile, not caught (when fixed: fuzz
-    # Playback.load in test_result_loader as well)
-    "playback-empty-file": _playback_empty_file,
-    "playback-garbage-file": _playback_garbage_file,
-}
-
-
-@pytest.mark.parametrize("name", sorted(KNOWN_DEFECTS))
-@pytest.mark.xfail(strict=True, reason="known defect in a module owned by another engineer; "
-                   "when this XPASSes, delete the entry and widen the strategy it mentions")
-def test_known_defect(name, tmp_path):
-    function = KNOWN_DEFECTS[name]
-    args = (tmp_path,) if function.__code__.co_argcount else ()
-    try:
-        function(*args)
-    except RrrPinError:
-        return
-    except (ValueError, TypeError) as exc:
-        assert _raised_on_purpose(exc), traceback.format_exception(exc)
