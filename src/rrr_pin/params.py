@@ -98,6 +98,10 @@ class RobotParams:
     name: str = "paper"
 
     def __post_init__(self):
+        name = self.name
+        if not (isinstance(name, str) and name.isprintable() and 0 < len(name) <= 64):
+            raise ValueError(f"params.name must be a printable string of 1 to 64 characters; "
+                             f"got {self.name!r}")
         _check_positive("params", "base_side", self.base_side)
         for name, kind in (
             ("active", LinkParams),
@@ -151,7 +155,7 @@ class RobotParams:
     def scaled(self, factor: float, name: str | None = None) -> RobotParams:
         """Return a geometrically similar robot (same material): lengths x factor,
         masses x factor^3, inertias x factor^5."""
-        _check_positive("scaled", "factor", factor)
+        _check_positive("scaled", "factor", factor, upper=1e3)
         s, m, i = factor, factor**3, factor**5
 
         def link(p):

@@ -7,13 +7,16 @@ nominal pose). An already assembled pose costs no Newton iteration.
 
 from __future__ import annotations
 
+from functools import partial
+from types import SimpleNamespace
+
 import numpy as np
 import pinocchio as pin
 
 from . import kinematics
 from .closure import ClosureSystem
 from .dynamics import ReducedDynamics
-from .errors import SingularConfiguration, as_vector
+from .errors import InvalidInput, SingularConfiguration, as_vector
 from .params import RobotParams, profile
 from .urdf import read_closures, urdf_string
 
@@ -55,6 +58,7 @@ class Robot:
         self.closures = ClosureSystem(self.model, closures, self.idx_active)
         self.pose_closures = ClosureSystem(self.model, closures, self.idx_pose)
         self.dynamics = ReducedDynamics(self.closures)
+        self._fast = None  # compiled fast path (rrr_pin.fast), built on the first call
 
     @classmethod
     def from_profile(cls, name: str) -> Robot:
@@ -69,9 +73,28 @@ class Robot:
         """Return actuated angles (3,) [rad] for `pose` in the parameters' working mode."""
         return kinematics.inverse_kinematics(self.params, pose)
 
-    def forward_kinematics(self, q_active, guess=None) -> np.ndarray:
-        """Return the pose (3,) [m, m, rad] for `q_active` [rad], nearest the `guess` pose."""
+    def forward_kinematics(self, q_active, guess=None, reference=False) -> np.ndarray:
+        """Return the pose (3,) [m, m, rad] for `q_active` [rad], nearest the `guess` pose.
+
+        `reference=True` runs the readable numpy Newton (`kinematics.forward_kinematics`)
+        instead of the compiled one (`rrr_pin.fast`); they agree to machine precision.
+        """
+        if not reference:
+            return self._fast_path().forward_kinematics(q_active, guess)
         return kinematics.forward_kinematics(self.params, q_active, guess)
+
+    def _fast_path(self):
+        if self._fast is None:
+            try:
+                from .fast_terms import FastTerms
+            except ImportError:  # numba missing: keep the reference path
+                self._fast = SimpleNamespace(
+                    terms=partial(self.terms, reference=True),
+                    forward_kinematics=partial(self.forward_kinematics, reference=True),
+                )
+            else:
+                self._fast = FastTerms(self)
+        return self._fast
 
     def configuration(self, q_active, pose=None) -> np.ndarray:
         """Return the assembled Pinocchio configuration q (9,) for `q_active` [rad]."""
@@ -126,7 +149,11 @@ class Robot:
             )
         q = self.configuration(q_active, pose)
         W, _, drift = self.pose_closures.projection_and_drift(q, dpose)
-        return q_active, (W @ dpose)[self.idx_active], (W @ ddpose + drift)[self.idx_active]
+        dq_active, ddq_active = (W @ dpose)[self.idx_active], (W @ ddpose + drift)[self.idx_active]
+        if not np.isfinite(dq_active.sum() + ddq_active.sum()):
+            raise InvalidInput("pose_velocity and pose_acceleration", (dpose, ddpose),
+                               "magnitudes small enough for finite joint rates")
+        return q_active, dq_active, ddq_active
 
     # dynamics ---------------------------------------------------------------------------
     def _state(self, q_active, dq_active, pose):
@@ -138,12 +165,20 @@ class Robot:
         if measure.parallel < measure.threshold:
             raise SingularConfiguration("parallel", measure.parallel, measure.threshold, q_active)
 
-    def terms(self, q_active, dq_active, pose=None):
+    def terms(self, q_active, dq_active, pose=None, reference=False):
         """Return (M_hat (3, 3) [kg m^2], h_hat (3,) [N m], assembled pose (3,)).
+
+        `reference=True` runs the readable pure-Python path (`closure`, `dynamics`) instead
+        of the compiled fast path (`rrr_pin.fast`: FK, W and W^T M W in numba kernels,
+        Pinocchio CRBA and RNEA); they agree to machine precision.
 
         Raises:
             SingularConfiguration: at or near a parallel singularity.
         """
+        if not reference:
+            # the fast path raises InvalidInput itself when h_hat overflows (huge rates)
+            return (self._fast or self._fast_path()).terms(q_active, dq_active, pose)
+        pose = kinematics.forward_kinematics(self.params, q_active, pose)  # the numpy Newton
         q, dq_active = self._state(q_active, dq_active, pose)
         self._check_parallel(q[self.idx_active], q)
         M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
@@ -169,14 +204,24 @@ class Robot:
     def forward_dynamics(self, q_active, dq_active, tau, pose=None) -> np.ndarray:
         """Return ddq_active (3,) [rad/s^2] under actuator torques `tau` [N m]."""
         M_hat, h_hat, _ = self.terms(q_active, dq_active, pose)
-        return np.linalg.solve(M_hat, as_vector("tau", tau, 3) - h_hat)
+        ddq_active = np.linalg.solve(M_hat, as_vector("tau", tau, 3) - h_hat)
+        if not np.isfinite(ddq_active.sum()):
+            raise InvalidInput("tau", tau, "torques small enough for finite accelerations")
+        return ddq_active
 
     def inverse_dynamics(self, q_active, dq_active, ddq_active, pose=None) -> np.ndarray:
         """Return the actuator torques (3,) [N m] that produce `ddq_active` [rad/s^2]."""
         M_hat, h_hat, _ = self.terms(q_active, dq_active, pose)
-        return M_hat @ as_vector("ddq_active", ddq_active, 3) + h_hat
+        tau = M_hat @ as_vector("ddq_active", ddq_active, 3) + h_hat
+        if not np.isfinite(tau.sum()):
+            raise InvalidInput("ddq_active", ddq_active, "accelerations small enough for finite "
+                               "torques")
+        return tau
 
     def kinetic_energy(self, q_active, dq_active, pose=None) -> float:
         """Return the kinetic energy 1/2 dq^T M_hat dq [J]."""
         dq_active = as_vector("dq_active", dq_active, 3)
-        return 0.5 * float(dq_active @ self.mass_matrix(q_active, pose) @ dq_active)
+        energy = 0.5 * float(dq_active @ self.mass_matrix(q_active, pose) @ dq_active)
+        if not np.isfinite(energy):
+            raise InvalidInput("dq_active", dq_active, "rates small enough for a finite energy")
+        return energy

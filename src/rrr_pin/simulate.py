@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import time as _time
+import zipfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -142,7 +143,7 @@ class SimulationResult:
                 kwargs = {f.name: data[f.name] for f in fields(cls)
                           if f.name not in ("gains", "info")}
                 info = json.loads(str(data["info"]))
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise InvalidInput("result file", str(path), f"an .npz written by "
                                f"SimulationResult.save ({exc})") from None
         return cls(gains=gains, info=info, **kwargs)
@@ -219,8 +220,22 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
 
     report_every = max(1, n // 20)
     t = 0.0
+    # Fast path (issue 6, rrr_pin.fast_loop): this whole loop compiled, for a plain
+    # ComputedTorque with zero-order hold; it equals the loop below to rounding. None when it
+    # does not apply or stops early: the loop below then runs (and raises) as before.
+    compiled = None
+    if zero_order_hold:
+        try:
+            from .fast_loop import simulate_compiled
+        except ImportError:  # numba missing
+            pass
+        else:
+            compiled = simulate_compiled(plant, controller, ref, q, dq, pose, d_seq, dt,
+                                         substeps, torque_limit)
+    if compiled is not None:
+        out, gain_log, step_time = compiled
     try:
-        for k in range(n):
+        for k in range(n if compiled is None else 0):
             t = times[k]
             started = _time.perf_counter()
             tau = controller.compute(q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
@@ -262,6 +277,7 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         "control_rate_hz": float(control_rate),
         "substeps": substeps,
         "zero_order_hold": bool(zero_order_hold),
+        "compiled_loop": compiled is not None,
         "initial_error_rad": initial.tolist(),
     }
     return SimulationResult(

@@ -29,6 +29,20 @@ class ComputedTorque(Controller):
         self.kp = diagonal_gain("kp", kp)
         self.kv = diagonal_gain("kv", kv)
 
+    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
+        # Fast path (issue 6, rrr_pin.fast): FK, M_hat, h_hat and this law in two compiled
+        # kernels, the same numbers as the generic law to rounding. It returns None for
+        # anything unusual (lists, non-finite input, singular state, overflow); the generic
+        # `Controller.compute` then validates and raises the proper error.
+        fast = getattr(self.model, "_fast_path", None)
+        law = getattr(fast(), "computed_torque", None) if fast is not None else None
+        if law is not None:
+            result = law(q_active, dq_active, self._pose, q_d, dq_d, ddq_d, self.kp, self.kv)
+            if result is not None:
+                tau, self._pose = result
+                return tau
+        return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
+
     def _command(self, e, de, ddq_d):
         return ddq_d + self.kp * e + self.kv * de
 

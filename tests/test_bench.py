@@ -1,0 +1,37 @@
+"""`rrr-pin bench` harness: every case runs, the table has the ratios (no wall-clock asserts)."""
+
+import pytest
+
+from rrr_pin import Robot, bench
+from rrr_pin.cli import build_parser
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Robot.from_profile("paper")
+
+
+def test_every_case_runs_and_the_table_has_ratios(paper):
+    cases, goals = bench.control_cases(paper)
+    assert bench.BASELINE in cases and set(goals) <= set(cases)
+    assert any(name.startswith("CTC step") for name in cases)
+    medians = bench.interleaved_medians(cases, rounds=1, target_s=1e-4)
+    assert set(medians) == set(cases) and all(t > 0 for t in medians.values())
+    rows = [bench.Row(n, 1e6 * t, "us", t / medians[bench.BASELINE]) for n, t in medians.items()]
+    table = bench.format_table(rows + [bench.Row("study", 300.0, "x RT")])
+    assert f"| {bench.BASELINE} |" in table and "| 1.00x |" in table and "300 x RT" in table
+
+
+def test_cli_has_bench():
+    args = build_parser().parse_args(["bench", "--quick", "--no-studies"])
+    assert args.quick and args.no_studies and not args.reproduce and not args.warm_up
+
+
+def test_warm_up_builds_every_kernel():
+    assert bench.warm_up() > 0
+    from rrr_pin import fast
+
+    for kernel in (fast.assemble_kernel, fast.project_kernel, fast.assemble_ctc_kernel,
+                   fast.torque_kernel, fast.forward_kinematics_into,
+                   fast.closed_loop_ctc_kernel):
+        assert kernel.signatures, kernel  # compiled (or loaded from the cache)
