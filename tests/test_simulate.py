@@ -133,3 +133,15 @@ def test_cli_simulate_writes_metrics_and_figures(tmp_path):
 def test_cli_line_on_paper_profile_says_use_prototype(tmp_path, capsys):
     assert main(["simulate", "--trajectory", "line", "--out", str(tmp_path)]) == 2
     assert "use --profile prototype" in capsys.readouterr().err
+
+
+def test_convergence_time_of_an_exponential_decay():
+    n = 2001
+    time = np.linspace(0, 2, n)
+    q_d = np.zeros((n, 3))
+    error = 0.01 * np.exp(-10 * time)[:, None] * np.ones(3)
+    result = SimulationResult(
+        time=time, q_a=q_d - error, dq_a=q_d, q_d=q_d, dq_d=q_d, pose=q_d, pose_desired=q_d,
+        tau=q_d, disturbance=q_d, step_time=np.zeros(n), info={})
+    # the error last exceeds 5 % of its peak at t = ln(20) / 10
+    assert metrics(result)["convergence_time_s"] == pytest.approx(np.log(20) / 10, abs=1e-3)

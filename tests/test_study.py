@@ -3,7 +3,7 @@ import json
 import numpy as np
 
 from rrr_pin.cli import main
-from rrr_pin.study import PAPER_FIGURES, scenarios
+from rrr_pin.study import PAPER_FIGURES, _claims, scenarios
 
 
 def test_study_covers_the_papers_cases_and_the_extensions():
@@ -36,4 +36,27 @@ def test_reproduce_on_a_short_horizon_writes_every_figure_and_the_table(tmp_path
         assert (out / f"{scenario}_{quantity}.png").stat().st_size > 10_000
     report = (out / "REPORT.md").read_text()
     assert report.count("| gaussian |") == 3 and "paper figure 11" in report
-    assert "smallest RMS joint error" in report
+    for claim in ("1. *The proposed (NN) controller has the smallest tracking error*",
+                  "2. *Quicker convergence", "3. *Lower peak torques", "4. *NN average"):
+        assert claim in report
+
+
+def _row(rms, converge, peak, percent):
+    return {"rms_joint_error_rad": rms, "convergence_time_s": converge,
+            "max_abs_torque_first_500ms_Nm": peak, "average_percentage_error": [percent] * 3}
+
+
+def test_claims_follow_the_numbers():
+    table = {
+        "gaussian": {"ctc": _row(3.0, 0.3, 1.0, 0.1), "smc": _row(1.0, 0.2, 2.0, 0.1),
+                     "nn": _row(2.0, 0.1, 0.5, 2.0)},
+        "initial_error": {"ctc": _row(2.0, 0.3, 1.0, 0.1), "smc": _row(2.01, 0.2, 2.0, 0.1),
+                          "nn": _row(1.0, 0.1, 0.5, 0.5)},
+    }
+    lines = _claims(table)
+    assert "**partly**" in lines[0] and "gaussian: SMC < NN < CTC" in lines[0]
+    assert "initial_error: NN < CTC = SMC" in lines[0]  # within 1 %
+    assert "**supported**" in lines[1] and "**supported**" in lines[2]
+    assert "**partly**" in lines[3]  # 2 % in the gaussian case
+    table["gaussian"]["nn"]["max_abs_torque_first_500ms_Nm"] = 3.0
+    assert "**contradicted**" in _claims(table)[2]

@@ -51,20 +51,51 @@ def scenarios(duration: float | None = None) -> dict[str, list[Scenario]]:
     return out
 
 
+def _ranking(rows: dict, key: str, tolerance: float = 0.01) -> str:
+    """Controllers by a metric, smallest first, '=' joining those within `tolerance`."""
+    ordered = sorted(rows, key=lambda c: rows[c][key])
+    text = ordered[0].upper()
+    for previous, current in zip(ordered, ordered[1:], strict=False):
+        a, b = rows[previous][key], rows[current][key]
+        text += (" = " if b <= a * (1 + tolerance) + 1e-300 else " < ") + current.upper()
+    return text
+
+
+def _verdict(holds: list[bool]) -> str:
+    return "supported" if all(holds) else "contradicted" if not any(holds) else "partly"
+
+
 def _claims(table: dict) -> list[str]:
-    """Check the paper's claims against the metrics; one line per claim and scenario."""
-    lines = []
-    for scenario, rows in table.items():
-        rms = {c: m["rms_joint_error_rad"] for c, m in rows.items()}
-        peak = {c: m["max_abs_torque_Nm"] for c, m in rows.items()}
-        best = min(rms, key=rms.get)
-        nn_percent = max(rows["nn"]["average_percentage_error"])
-        lines.append(f"- **{scenario}**: smallest RMS joint error: {best.upper()} "
-                     f"(NN {rms['nn']:.3g} rad vs CTC {rms['ctc']:.3g}, SMC {rms['smc']:.3g}); "
-                     f"lowest peak torque: {min(peak, key=peak.get).upper()} "
-                     f"(NN {peak['nn']:.3g}, CTC {peak['ctc']:.3g}, SMC {peak['smc']:.3g} N m); "
-                     f"NN average percentage error {nn_percent:.3g} % (max over joints; "
-                     f"{'below' if nn_percent < 1 else 'not below'} 1 %).")
+    """The paper's four claims checked against the metrics, with the numbers behind them."""
+    smallest = {name: _ranking(rows, "rms_joint_error_rad") for name, rows in table.items()}
+    nn_best = [order.startswith("NN <") for order in smallest.values()]
+    lines = [f"1. *The proposed (NN) controller has the smallest tracking error* — "
+             f"**{_verdict(nn_best)}**. RMS joint error, smallest first: "
+             + "; ".join(f"{name}: {order}" for name, order in smallest.items()) + "."]
+    if "initial_error" in table:
+        rows = table["initial_error"]
+        order = _ranking(rows, "convergence_time_s")
+        times = ", ".join(f"{c.upper()} {1e3 * m['convergence_time_s']:.0f} ms"
+                          for c, m in rows.items())
+        beats = [rows["nn"]["convergence_time_s"] < rows[c]["convergence_time_s"]
+                 for c in ("ctc", "smc")]
+        lines.append(f"2. *Quicker convergence than CTC and SMC* — **{_verdict(beats)}** "
+                     f"(0.01 rad initial error; time until the error stays below 5 % of its "
+                     f"peak: {times}; order {order}).")
+    if "gaussian" in table:
+        rows = table["gaussian"]
+        order = _ranking(rows, "max_abs_torque_first_500ms_Nm")
+        peaks = ", ".join(f"{c.upper()} {m['max_abs_torque_first_500ms_Nm']:.3g} N m"
+                          for c, m in rows.items())
+        key = "max_abs_torque_first_500ms_Nm"
+        beats = [rows["nn"][key] < rows[c][key] for c in ("ctc", "smc")]
+        lines.append(f"3. *Lower peak torques than CTC and SMC under disturbance* — "
+                     f"**{_verdict(beats)}** (max |tau| over the first "
+                     f"0.5 s: {peaks}; order {order}).")
+    percent = {name: max(rows["nn"]["average_percentage_error"]) for name, rows in table.items()}
+    lines.append(f"4. *NN average percentage error below 1 %* — "
+                 f"**{_verdict([p < 1 for p in percent.values()])}** (max over joints: "
+                 + ", ".join(f"{name} {p:.3g} %" for name, p in percent.items()) + ").")
     return lines
 
 
