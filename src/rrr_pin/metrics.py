@@ -21,7 +21,7 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
     Joint errors are e = q_d - q_a [rad]; the pose error is the Euclidean distance of the
     platform centre from its desired position [m] (orientation error separately [rad]).
     The paper's "average percentage error" of joint i is read as
-    100 mean_t |e_i| / mean_t |q_d,i| [%].
+    100 mean_t |e_i| / mean_t |q_d,i| [%] (NaN if q_d,i is identically zero).
     """
     e = result.joint_error
     position_error = np.hypot(*(result.pose[:, :2] - result.pose_desired[:, :2]).T)
@@ -46,8 +46,9 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
         "settling_time_s": float(settling_time),
         "max_joint_error_after_settling_rad": float(np.max(np.abs(e[settled]))),
         "convergence_time_s": float(converged_at),
-        "average_percentage_error": (100 * np.mean(np.abs(e), axis=0)
-                                     / np.mean(np.abs(result.q_d), axis=0)).tolist(),
+        "average_percentage_error": np.divide(
+            100 * np.mean(np.abs(e), axis=0), np.mean(np.abs(result.q_d), axis=0),
+            out=np.full(3, np.nan), where=np.mean(np.abs(result.q_d), axis=0) > 0).tolist(),
         "rms_pose_error_m": float(_rms(position_error)),
         "max_pose_error_m": float(np.max(position_error)),
         "max_pose_error_after_settling_m": float(np.max(position_error[settled])),
