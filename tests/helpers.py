@@ -1,7 +1,6 @@
 """Sampling and reference computations shared by the physics tests."""
 
 import numpy as np
-import pinocchio as pin
 
 from rrr_pin import RrrPinError
 
@@ -26,15 +25,8 @@ def random_states(robot, n, seed=0, speed=2.0):
 
 def constraint_dynamics_acceleration(robot, q_active, dq_active, tau, pose):
     """Full q-ddot from Pinocchio's own constrained dynamics on the same closures."""
-    models = robot.closures.rigid_constraint_models()
-    datas = pin.StdVec_RigidConstraintData()
-    for m in models:
-        datas.append(m.createData())
-    data = robot.model.createData()
-    pin.initConstraintDynamics(robot.model, data, models, datas)
-    settings = pin.ProximalSettings(1e-14, 1e-12, 50)
     q = robot.configuration(q_active, pose)
     v = robot.velocity(q_active, dq_active, pose)
     tau_full = np.zeros(robot.model.nv)
     tau_full[robot.idx_active] = tau
-    return pin.constraintDynamics(robot.model, data, q, v, tau_full, models, datas, settings)
+    return robot.closures.constraint_dynamics()(q, v, tau_full)

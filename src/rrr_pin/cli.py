@@ -64,11 +64,14 @@ def _add_info(sub) -> None:
     parser.set_defaults(handler=_info)
 
 
-# urdf -----------------------------------------------------------------------------------
-def _urdf(args) -> int:
-    from .urdf import urdf_string
+# urdf / mjcf ----------------------------------------------------------------------------
+def _write_model(args) -> int:
+    if args.format == "urdf":
+        from .urdf import urdf_string as to_text
+    else:
+        from .exports import mjcf_string as to_text
 
-    text = urdf_string(_robot(args).params)
+    text = to_text(_robot(args).params)
     if args.output in (None, "-"):
         sys.stdout.write(text)
     else:
@@ -78,11 +81,19 @@ def _urdf(args) -> int:
     return 0
 
 
-def _add_urdf(sub) -> None:
-    parser = sub.add_parser("urdf", help="write the URDF of a profile")
+def _add_model_file(sub, name: str, help: str) -> None:
+    parser = sub.add_parser(name, help=help)
     _add_profile(parser)
     parser.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
-    parser.set_defaults(handler=_urdf)
+    parser.set_defaults(handler=_write_model, format=name)
+
+
+def _add_urdf(sub) -> None:
+    _add_model_file(sub, "urdf", "write the URDF of a profile")
+
+
+def _add_mjcf(sub) -> None:
+    _add_model_file(sub, "mjcf", "write the MJCF (MuJoCo) of a profile, loops closed")
 
 
 # view -----------------------------------------------------------------------------------
@@ -162,27 +173,6 @@ def _add_view(sub) -> None:
                         "only; 0.0.0.0 serves the network)")
     parser.add_argument("--port", type=int, help="web port (default: first free from 7000)")
     parser.set_defaults(handler=_view)
-
-
-# mjcf -----------------------------------------------------------------------------------
-def _mjcf(args) -> int:
-    from .exports import mjcf_string
-
-    text = mjcf_string(_robot(args).params)
-    if args.output in (None, "-"):
-        sys.stdout.write(text)
-    else:
-        with open(args.output, "w") as f:
-            f.write(text)
-        print(f"wrote {args.output}", file=sys.stderr)
-    return 0
-
-
-def _add_mjcf(sub) -> None:
-    parser = sub.add_parser("mjcf", help="write the MJCF (MuJoCo) of a profile, loops closed")
-    _add_profile(parser)
-    parser.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
-    parser.set_defaults(handler=_mjcf)
 
 
 # check-urdf -----------------------------------------------------------------------------

@@ -157,6 +157,23 @@ class ClosureSystem:
         W_dot[self.dependent] = -self._solve_dependent(jac_d, jac_dot @ W)
         return W_dot
 
+    def constraint_dynamics(self):
+        """Return f(q, v, tau) -> q-ddot by Pinocchio's own `pin.constraintDynamics` on the same
+        closures (an independent check of the reduced dynamics).
+
+        A planar mechanism with CONTACT_3D closures has redundant (z) rows: Pinocchio 4.1
+        needs proximal settings with mu > 0 there (the defaults return NaN).
+        """
+        models = self.rigid_constraint_models()
+        datas = pin.StdVec_RigidConstraintData()
+        for m in models:
+            datas.append(m.createData())
+        model, data = self.model, self.model.createData()
+        pin.initConstraintDynamics(model, data, models, datas)
+        settings = pin.ProximalSettings(1e-14, 1e-12, 50)
+        return lambda q, v, tau: pin.constraintDynamics(model, data, q, v, tau, models, datas,
+                                                        settings)
+
     def rigid_constraint_models(self) -> list:
         """Return Pinocchio `RigidConstraintModel`s (CONTACT_3D, LOCAL) of the same closures,
         for `pin.constraintDynamics` (an independent check of the reduced dynamics)."""
