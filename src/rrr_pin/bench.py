@@ -77,16 +77,9 @@ def interleaved_samples(cases: dict, rounds: int = 15, target_s: float = 0.01) -
 
 
 def _constraint_dynamics_case(robot, q, v):
-    models = robot.closures.rigid_constraint_models()
-    datas = pin.StdVec_RigidConstraintData()
-    for m in models:
-        datas.append(m.createData())
-    data = robot.model.createData()
-    pin.initConstraintDynamics(robot.model, data, models, datas)
-    settings = pin.ProximalSettings(1e-14, 1e-12, 50)
+    solve = robot.closures.constraint_dynamics()
     tau = np.zeros(robot.model.nv)
-    model = robot.model
-    return lambda: pin.constraintDynamics(model, data, q, v, tau, models, datas, settings)
+    return lambda: solve(q, v, tau)
 
 
 def _circle_reference(robot, rate=1000.0):
@@ -149,10 +142,16 @@ def control_cases(robot: Robot) -> tuple[dict, dict]:
         cases["CTC step, generic numpy law (Controller.compute)"] = lambda: Controller.compute(
             generic, *next(generic_states)
         )
-        for kind in (HybridSlidingMode, NeuralGainTuning):  # numpy laws on fast Robot.terms
+        for kind in (HybridSlidingMode, NeuralGainTuning):
+            fused = kind(model=robot)  # FK, terms and the law in compiled kernels
+            fused.reset(ref.pose[0])
+            cases[f"{kind.__name__} step: compute (fused compiled law)"] = _stepper(fused, rows)
             other = kind(model=robot)
             other.reset(ref.pose[0])
-            cases[f"{kind.__name__} step (numpy law, fast terms)"] = _stepper(other, rows)
+            other_states = cycle(rows)
+            cases[f"{kind.__name__} step, generic numpy law (fast terms)"] = (
+                lambda c=other, s=other_states: Controller.compute(c, *next(s))
+            )
     try:
         import mujoco
 
@@ -169,14 +168,16 @@ def control_cases(robot: Robot) -> tuple[dict, dict]:
     return cases, goals
 
 
-def _rrr_pin_circle(robot, python_loop=False) -> float:
-    """Real-time factor of `simulate` on the circle with CTC (median of 3 runs); with
-    `python_loop` a ComputedTorque subclass keeps simulate's Python loop (fast terms only)."""
-    from .control import ComputedTorque
+def _rrr_pin_circle(robot, python_loop=False, law="ctc") -> float:
+    """Real-time factor of `simulate` on the circle with the controller `law` ("ctc", "smc",
+    "nn"; median of 3 runs); with `python_loop` a subclass keeps simulate's Python loop
+    (fast terms and fused laws only)."""
+    from .control import CONTROLLERS
     from .simulate import simulate
     from .trajectory import circle
 
-    kind = type("PythonLoopCTC", (ComputedTorque,), {}) if python_loop else ComputedTorque
+    kind = CONTROLLERS[law]
+    kind = type(f"PythonLoop{kind.__name__}", (kind,), {}) if python_loop else kind
     controller = kind(model=robot)
     simulate(robot, controller, circle(), duration=0.05)  # warm-up
     factors = []
@@ -216,7 +217,7 @@ def warm_up() -> float:
     """Compile (or load from numba's cache) every kernel of the fast path; return seconds.
 
     CI runs this before the tests so that no test pays the first compilation (~5 s cold)."""
-    from .control import ComputedTorque
+    from .control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
     from .simulate import simulate
     from .trajectory import circle
 
@@ -227,6 +228,10 @@ def warm_up() -> float:
     robot.terms(q_active, np.ones(3), pose)
     robot.forward_kinematics(q_active, pose)
     simulate(robot, ComputedTorque(robot), circle(), duration=0.01)  # CTC law + compiled loop
+    for kind in (HybridSlidingMode, NeuralGainTuning):  # the fused laws
+        controller = kind(robot)
+        controller.reset(pose)
+        controller.compute(q_active, np.zeros(3), q_active, np.zeros(3), np.zeros(3))
     return timeit.default_timer() - start
 
 
@@ -276,6 +281,11 @@ def run(rounds: int = 15, studies: bool = True, reproduce: bool = False,
                         _rrr_pin_circle(robot), "x RT", goal=">= 200x RT and > MuJoCo"))
         rows.append(Row("same, simulate's Python loop (fast Robot.terms per RK4 stage)",
                         _rrr_pin_circle(robot, python_loop=True), "x RT"))
+        for law, kind in (("smc", "HybridSlidingMode"), ("nn", "NeuralGainTuning")):
+            rows.append(Row(f"same circle, {kind} (compiled loop)",
+                            _rrr_pin_circle(robot, law=law), "x RT", goal=">= 200x RT"))
+            rows.append(Row(f"same {kind}, simulate's Python loop (fused law)",
+                            _rrr_pin_circle(robot, python_loop=True, law=law), "x RT"))
         name = "same CTC, MuJoCo plant (MujocoPlant.step, RK4, 0.25 ms)"
         try:
             rows.append(Row(name, _mujoco_circle(robot), "x RT"))

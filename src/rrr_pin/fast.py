@@ -1,5 +1,5 @@
-"""The numba kernels of the fast path: FK Newton, closure projection W, W^T M W, the CTC
-law, and the closed-form tree dynamics and closed loop of `fast_loop`.
+"""The numba kernels of the fast path: FK Newton, closure projection W, W^T M W, the CTC,
+SMC and NN laws, and the closed-form tree dynamics and closed loop of `fast_loop`.
 
 All numba code is in this one file because numba's cache checks only the file a function
 is defined in: a kernel compiled into another module would keep stale copies of these.
@@ -36,7 +36,8 @@ ForwardKinematicsError) carry exactly the reference's data and thresholds.
 Per call (py-spy on `Robot.terms`, warm start 1e-6 off): Pinocchio's nonLinearEffects 31 %
 and crba 23 %, `assemble_kernel` (dispatch, Newton, W, drift) 19 %, `project_kernel` 12 %,
 the three output allocations 6 %. `FastTerms.computed_torque` fuses the CTC law (9) into
-the second kernel, for `ComputedTorque.compute`; `fast_loop` compiles a whole closed loop.
+the second kernel, for `ComputedTorque.compute` (`assemble_law_kernel` the SMC and NN laws);
+`fast_loop` compiles a whole closed loop for any of the three (`closed_loop_kernel`).
 """
 
 from __future__ import annotations
@@ -589,32 +590,88 @@ def _accel(work, dyn, q0, q1, q2, u0, u1, u2, t0, t1, t2):
     return a0, a1, a2, OK if det != 0.0 else DIVERGED
 
 
-@njit(cache=True)
-def closed_loop_ctc_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_ddq,
-                           disturbance, gains, settings, out_q, out_dq, out_tau, out_pose):
-    """`simulate.simulate` for ComputedTorque with zero-order hold, compiled.
+LAW_CTC, LAW_SMC, LAW_NN = 0, 1, 2
+"""Control-law codes of `closed_loop_kernel` (ComputedTorque, HybridSlidingMode,
+NeuralGainTuning); the layout of its `gains` vector per law:
 
-    state: q0 (3), dq0 (3), plant pose (3), model pose (3); gains: kp (3), kv (3); settings:
-    dt [s] (RK4 step), substeps, torque limit [N m] (inf for none). Returns (status, k):
-    OK and the number of control steps, or the first failing step (the caller reruns the
-    Python loop, which raises the error).
+- LAW_CTC: kp (3) [1/s^2], kv (3) [1/s];
+- LAW_SMC: kp, kv, lam (3) [1/s], ks (3) [rad/s^2], psi (3) [rad/s];
+- LAW_NN: kp0, kv0 (the initial gains), mu_p, mu_v, yg, then the update scale (1, or the
+  control period [s] for ``per_second``)."""
+
+
+@njit(cache=True)
+def _law_accel(law, gains, kp, kv, e, de, ddq, j):
+    """Commanded q''_j [rad/s^2] of joint j, with the operations of the numpy `_command`s."""
+    if law == LAW_SMC:
+        s = de + gains[6 + j] * e
+        sat = min(max(s / gains[12 + j], -1.0), 1.0)
+        return ddq + kp * e + kv * de + gains[9 + j] * sat
+    if law == LAW_NN:
+        yg = gains[8]
+        return ddq + (2.0 / yg) * math.tanh(yg * (kp * e + kv * de))
+    return ddq + kp * e + kv * de
+
+
+@njit(f"int64({', '.join([_VEC] * 7)}, int64, {_VEC})", cache=True)
+def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, law, gains):
+    """`assemble_ctc_kernel` for any law `law` (LAW_*, gains as for `closed_loop_kernel`):
+    the commanded q'' [rad/s^2] into work, for `torque_kernel`. BAD_INPUT for wrong sizes,
+    an unknown law or non-finite references or gains."""
+    if law != LAW_CTC and law != LAW_SMC and law != LAW_NN:
+        return BAD_INPUT
+    size = 15 if law == LAW_SMC else (10 if law == LAW_NN else 6)
+    if gains.shape[0] != size:
+        return BAD_INPUT
+    for k in range(size):
+        if not math.isfinite(gains[k]):
+            return BAD_INPUT
+    for vec in (q_d, dq_d, ddq_d):
+        if vec.shape[0] != 3:
+            return BAD_INPUT
+        for k in range(3):
+            if not math.isfinite(vec[k]):
+                return BAD_INPUT
+    status = assemble_kernel(work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status
+    for k in range(3):
+        work[_W_ACC + k] = _law_accel(law, gains, gains[k], gains[3 + k], q_d[k] - q_active[k],
+                                      dq_d[k] - dq_active[k], ddq_d[k], k)
+    return OK
+
+
+@njit(cache=True)
+def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_ddq,
+                       disturbance, law, gains, settings, out_q, out_dq, out_tau, out_pose,
+                       out_gains):
+    """`simulate.simulate` with zero-order hold, compiled, for the law `law` (LAW_*).
+
+    state: q0 (3), dq0 (3), plant pose (3), model pose (3); gains: see LAW_CTC; settings:
+    dt [s] (RK4 step), substeps, torque limit [N m] (inf for none). out_gains (N, 6) gets
+    the kp, kv each tau was computed with; for LAW_NN gains[:6] ends as the gains after the
+    last update. Returns (status, k): OK and the number of control steps, or the first
+    failing step (the caller reruns the Python loop, which raises the error).
     """
     n = ref_q.shape[0]
     dt, substeps, limit = settings[0], int(settings[1]), settings[2]
     q0, q1, q2, u0, u1, u2 = state[0], state[1], state[2], state[3], state[4], state[5]
+    kp0, kp1, kp2, kv0, kv1, kv2 = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
     for j in range(3):
         work_p[_W_Q + j] = state[6 + j]
         work_m[_W_Q + j] = state[9 + j]
     for k in range(n):
-        # controller: the model's terms at the measured state, warm-started FK, law (9)
+        # controller: the model's terms at the measured state, warm-started FK, the law
         status = assemble(work_m, q0, q1, q2, u0, u1, u2,
                           work_m[_W_Q], work_m[_W_Q + 1], work_m[_W_Q + 2])  # fmt: skip
         if status != OK:
             return status, k
         m00, m01, m02, m11, m12, m22, h0, h1, h2 = _reduced(work_m, dyn_m)
-        a0 = ref_ddq[k, 0] + gains[0] * (ref_q[k, 0] - q0) + gains[3] * (ref_dq[k, 0] - u0)
-        a1 = ref_ddq[k, 1] + gains[1] * (ref_q[k, 1] - q1) + gains[4] * (ref_dq[k, 1] - u1)
-        a2 = ref_ddq[k, 2] + gains[2] * (ref_q[k, 2] - q2) + gains[5] * (ref_dq[k, 2] - u2)
+        e0, e1, e2 = ref_q[k, 0] - q0, ref_q[k, 1] - q1, ref_q[k, 2] - q2
+        d0, d1, d2 = ref_dq[k, 0] - u0, ref_dq[k, 1] - u1, ref_dq[k, 2] - u2
+        a0 = _law_accel(law, gains, kp0, kv0, e0, d0, ref_ddq[k, 0], 0)
+        a1 = _law_accel(law, gains, kp1, kv1, e1, d1, ref_ddq[k, 1], 1)
+        a2 = _law_accel(law, gains, kp2, kv2, e2, d2, ref_ddq[k, 2], 2)
         f0 = m00 * a0 + m01 * a1 + m02 * a2 + h0
         f1 = m01 * a0 + m11 * a1 + m12 * a2 + h1
         f2 = m02 * a0 + m12 * a1 + m22 * a2 + h2
@@ -623,6 +680,22 @@ def closed_loop_ctc_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, r
         out_q[k, 0], out_q[k, 1], out_q[k, 2] = q0, q1, q2
         out_dq[k, 0], out_dq[k, 1], out_dq[k, 2] = u0, u1, u2
         out_tau[k, 0], out_tau[k, 1], out_tau[k, 2] = f0, f1, f2
+        out_gains[k, 0], out_gains[k, 1], out_gains[k, 2] = kp0, kp1, kp2
+        out_gains[k, 3], out_gains[k, 4], out_gains[k, 5] = kv0, kv1, kv2
+        if law == LAW_NN:  # NeuralGainTuning.update: the same errors, after tau
+            yg, scale = gains[8], gains[9]
+            sp, sv = scale * gains[6], scale * gains[7]
+            c0 = math.cosh(min(max(yg * (kp0 * e0 + kv0 * d0), -350.0), 350.0))
+            c1 = math.cosh(min(max(yg * (kp1 * e1 + kv1 * d1), -350.0), 350.0))
+            c2 = math.cosh(min(max(yg * (kp2 * e2 + kv2 * d2), -350.0), 350.0))
+            g0, g1, g2 = 1.0 / (c0 * c0), 1.0 / (c1 * c1), 1.0 / (c2 * c2)
+            kp0, kv0 = kp0 + sp * e0 * e0 * g0, kv0 + sv * e0 * d0 * g0
+            kp1, kv1 = kp1 + sp * e1 * e1 * g1, kv1 + sv * e1 * d1 * g1
+            kp2, kv2 = kp2 + sp * e2 * e2 * g2, kv2 + sv * e2 * d2 * g2
+            if not (math.isfinite(kp0 + kp1 + kp2) and math.isfinite(kv0 + kv1 + kv2)):
+                return BAD_INPUT, k
+            gains[0], gains[1], gains[2] = kp0, kp1, kp2
+            gains[3], gains[4], gains[5] = kv0, kv1, kv2
         # the plant's pose at the control instant (FK warm-started from its last pose)
         l1 = work_p[_G_L1]
         x, y, phi, _, _, status = _forward_kinematics(
@@ -665,3 +738,7 @@ def closed_loop_ctc_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, r
         if not (math.isfinite(q0 + q1 + q2) and math.isfinite(u0 + u1 + u2)):
             return DIVERGED, k
     return OK, n
+
+
+closed_loop_ctc_kernel = closed_loop_kernel
+"""The former name (CTC only); `closed_loop_kernel` with LAW_CTC is that loop."""

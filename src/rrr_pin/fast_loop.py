@@ -1,12 +1,14 @@
-"""The closed CTC loop compiled whole: the paper's studies at hundreds of times real time.
+"""The closed control loop compiled whole: the paper's studies at hundreds of times real time.
 
 `rrr_pin.simulate.simulate` runs its loop in Python: every control step costs a dozen numpy
 calls on 3-vectors (~0.3-1 us each) besides four RK4 stages of the plant, so it tops out
-near 20x real time however fast `Robot.terms` is. For the common case (a plain
-`ComputedTorque`, zero-order hold) this module runs the same loop in one numba kernel
-(`fast.closed_loop_ctc_kernel`; all numba code lives in `fast`, one file for numba's cache):
-the same FK warm starts, W and W-dot q-dot (`fast.assemble`), the same law (9), the same
-RK4 on M_hat q'' + h_hat = tau + D. The tree's M and nle come from the closed form of
+near 20x real time however fast `Robot.terms` is. For the paper's controllers (a plain
+`ComputedTorque`, `HybridSlidingMode` or `NeuralGainTuning`, zero-order hold) this module
+runs the same loop in one numba kernel (`fast.closed_loop_kernel`, the law picked by an int
+code with its gains in a small vector; all numba code lives in `fast`, one file for
+numba's cache): the same FK warm starts, W and W-dot q-dot (`fast.assemble`), the same laws
+(9), (10)-(12) or (13)-(20) with the NN gain update once per control step, the same RK4 on
+M_hat q'' + h_hat = tau + D. The tree's M and nle come from the closed form of
 this URDF (uniform rods with the centre of mass mid-link, platform centre of mass at P)
 instead of Pinocchio, which numba cannot call; `tree_matches_pinocchio` checks that closed
 form against `pin.crba` / `pin.nonLinearEffects` for every robot before it is used.
@@ -33,9 +35,12 @@ from .fast import (
     _W_Q,
     _W_SIZE,
     _W_V,
+    LAW_CTC,
+    LAW_NN,
+    LAW_SMC,
     OK,
     assemble_kernel,
-    closed_loop_ctc_kernel,
+    closed_loop_kernel,
     geometry_vector,
     inertia_vector,
     tree_terms_kernel,
@@ -81,15 +86,40 @@ def _loop_ready(robot) -> bool:
     return ready
 
 
-def closed_loop_ctc(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
-                    torque_limit=None):
+def law_vector(controller, dt_control):
+    """Return (law code, gains vector) of `fast.closed_loop_kernel` for a plain
+    ComputedTorque, HybridSlidingMode or NeuralGainTuning (not a subclass), else None.
+
+    dt_control [s] is the control period (the NN update scale with ``per_second``)."""
+    from .control.ctc import ComputedTorque
+    from .control.nn_gain import NeuralGainTuning
+    from .control.smc import HybridSlidingMode
+
+    kind = type(controller)
+    if kind is ComputedTorque:
+        return LAW_CTC, np.concatenate([controller.kp, controller.kv])
+    if kind is HybridSlidingMode:
+        c = controller
+        return LAW_SMC, np.concatenate([c.kp, c.kv, c.lam, c.ks, c.psi])
+    if kind is NeuralGainTuning:
+        c = controller
+        scale = dt_control if c.per_second else 1.0
+        return LAW_NN, np.concatenate([c.kp, c.kv, [c.mu_p, c.mu_v, c.yg, scale]])
+    return None
+
+
+def closed_loop(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
+                torque_limit=None, dt_control=None):
     """Run `simulate`'s zero-order-hold loop compiled, or return None when it does not apply.
 
-    Applies to a plain `ComputedTorque` (not a subclass) whose model and the plant are
-    Robots whose closed-form tree matches Pinocchio. Returns (q_a, dq_a, tau, pose), each
-    (N, 3), for the N control instants of `ref`; None also when the run stopped early
-    (singularity, lost assembly, divergence, torque limit): the caller then runs its Python
-    loop, which raises the error with its time.
+    Applies to a plain `ComputedTorque`, `HybridSlidingMode` or `NeuralGainTuning` (not a
+    subclass: its law may differ) whose model and the plant are Robots whose closed-form
+    tree matches Pinocchio. Returns (q_a, dq_a, tau, pose, kp, kv), each (N, 3), for the N
+    control instants of `ref` (kp, kv: the gains each tau was computed with), and leaves the
+    controller as the Python loop does (model pose; the NN gains after the last update);
+    None also when the run stopped early (singularity, lost assembly, divergence, torque
+    limit, a non-finite NN gain update): the caller then runs its Python loop, which raises
+    the error with its time.
 
     Args:
         plant, controller: as for `simulate.simulate` (the controller was just reset to
@@ -99,49 +129,53 @@ def closed_loop_ctc(plant, controller, ref, q0, dq0, pose0, disturbance, dt, sub
         disturbance: (N, 3) torques [N m] held per control step.
         dt: RK4 step [s]; substeps: RK4 steps per control period.
         torque_limit: None or the |tau| bound [N m].
+        dt_control: control period [s] (default dt x substeps).
     """
-    from .control.ctc import ComputedTorque
-
-    if type(controller) is not ComputedTorque:
+    law = law_vector(controller, dt * substeps if dt_control is None else dt_control)
+    if law is None:
         return None
+    code, gains = law
+    gains = np.ascontiguousarray(gains, dtype=float)
     if not (_loop_ready(plant) and _loop_ready(controller.model)):
         return None
     n = len(ref.time)
     work_p = plant._fast_path().terms.work.copy()
     work_m = controller.model._fast_path().terms.work.copy()
     state = np.concatenate([q0, dq0, pose0, controller._pose]).astype(float)
-    gains = np.concatenate([controller.kp, controller.kv]).astype(float)
     settings = np.array([dt, substeps, np.inf if torque_limit is None else torque_limit])
     out = [np.zeros((n, 3)) for _ in range(4)]
+    gain_log = np.zeros((n, 6))
     arrays = [np.ascontiguousarray(a, dtype=float) for a in (ref.q, ref.dq, ref.ddq,
                                                              disturbance)]
-    status, done = closed_loop_ctc_kernel(
+    status, done = closed_loop_kernel(
         work_p, inertia_vector(plant.params), work_m, inertia_vector(controller.model.params),
-        state, *arrays, gains, settings, *out,
+        state, *arrays, code, gains, settings, *out, gain_log,
     )  # fmt: skip
     if status != OK or done != n:
         return None
     controller._pose = work_m[_W_Q:_W_Q + 3].copy()
-    return tuple(out)
+    if code == LAW_NN:
+        controller.kp, controller.kv = gains[:3].copy(), gains[3:6].copy()
+    return (*out, gain_log[:, :3].copy(), gain_log[:, 3:].copy())
 
 
 def simulate_compiled(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
-                      torque_limit=None):
-    """`closed_loop_ctc` shaped for `simulate.simulate`: (out, gain_log, step_time) or None.
+                      torque_limit=None, dt_control=None):
+    """`closed_loop` shaped for `simulate.simulate`: (out, gain_log, step_time) or None.
 
-    out maps "q_a", "dq_a", "tau", "pose" to (N, 3) arrays; gain_log maps the controller's
-    gain names to (N, 3) (constant for CTC); step_time (N,) [s] is the compiled loop's wall
-    time per control step, plant included (an upper bound of the controller's share).
+    out maps "q_a", "dq_a", "tau", "pose" to (N, 3) arrays; gain_log maps "kp", "kv" to
+    (N, 3), the gains each tau was computed with; step_time (N,) [s] is the compiled
+    loop's wall time per control step, plant included (an upper bound of the controller's
+    share).
     """
     import time
 
     started = time.perf_counter()
-    logs = closed_loop_ctc(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
-                           torque_limit)
+    logs = closed_loop(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
+                       torque_limit, dt_control)
     if logs is None:
         return None
     n = len(ref.time)
     step_time = np.full(n, (time.perf_counter() - started) / n)
-    out = dict(zip(("q_a", "dq_a", "tau", "pose"), logs, strict=True))
-    gain_log = {name: np.tile(value, (n, 1)) for name, value in controller.gains.items()}
-    return out, gain_log, step_time
+    out = dict(zip(("q_a", "dq_a", "tau", "pose"), logs[:4], strict=True))
+    return out, {"kp": logs[4], "kv": logs[5]}, step_time

@@ -1,4 +1,4 @@
-"""`FastTerms`: the compiled `Robot.terms`, `Robot.forward_kinematics` and CTC law.
+"""`FastTerms`: the compiled `Robot.terms`, `Robot.forward_kinematics` and control laws.
 
 Python glue around the kernels of `rrr_pin.fast` (which holds all numba code, so that
 numba's per-file cache never mixes versions). On any kernel status but OK these functions
@@ -21,10 +21,14 @@ from .fast import (
     _W_SIZE,
     _W_V,
     BAD_INPUT,
+    LAW_CTC,
+    LAW_NN,
+    LAW_SMC,
     OK,
     _entry_point,
     assemble_ctc_kernel,
     assemble_kernel,
+    assemble_law_kernel,
     forward_kinematics_into,
     geometry_vector,
     project_kernel,
@@ -33,14 +37,16 @@ from .fast import (
 
 
 class FastTerms:
-    """Compiled `terms`, `forward_kinematics` and `computed_torque` (the CTC law (9) for
-    `ComputedTorque.compute`) of one `Robot`, built on its first call.
+    """Compiled `terms`, `forward_kinematics`, `computed_torque` (the CTC law (9) for
+    `ComputedTorque.compute`) and `control_law` (any `fast.LAW_*`, for the SMC and NN
+    `compute`) of one `Robot`, built on its first call.
 
     Each holds its own Pinocchio data and work vector (not thread-safe, like `Robot.data`).
     On any kernel status but OK they return the robot's reference result, which raises the
     reference error (InvalidInput, ForwardKinematicsError, SingularConfiguration) or, near a
     parallel singularity but within `fast.SINGULARITY_MARGIN`, is the reference value
-    (`computed_torque` returns None instead, for the caller's validating numpy law). Pickles as
+    (`computed_torque` and `control_law` return None instead, for the caller's validating
+    numpy law). Pickles as
     None (the robot rebuilds it on first use).
 
     Args:
@@ -50,7 +56,7 @@ class FastTerms:
 
     def __init__(self, robot):
         self.robot = robot
-        self.terms, self.computed_torque = _terms_function(robot)
+        self.terms, self.computed_torque, self.control_law = _terms_function(robot)
         self.forward_kinematics = _forward_kinematics_function(robot, self.terms.work)
         self.tree_ok = None  # set by fast_loop: closed-form tree == Pinocchio's
 
@@ -79,14 +85,17 @@ def _forward_kinematics_function(robot, work):
 
 
 def _terms_function(robot):
-    """Return the functions (terms, computed_torque) sharing one work vector:
+    """Return the functions (terms, computed_torque, control_law) sharing one work vector:
 
     - `terms(q_active, dq_active, pose=None) -> (M_hat, h_hat, pose_assembled)`, fresh
       arrays: M_hat (3, 3) [kg m^2], h_hat (3,) [N m], pose (3,) [m, m, rad];
     - `computed_torque(q_active, dq_active, pose, q_d, dq_d, ddq_d, kp, kv) -> (tau [N m],
       pose_assembled)`, paper eq. (9) from the same M_hat and h_hat, or None when an input
       is not a finite float64 3-vector, the state is singular or unassembled, or the torque
-      overflowed: the caller's validating numpy law then raises the right error.
+      overflowed: the caller's validating numpy law then raises the right error;
+    - `control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d)`: the same for
+      the law named `law` ("ctc", "smc" or "nn", i.e. `fast.LAW_*`) with its gains vector
+      (layout of `fast.LAW_CTC`).
     """
     expected = (_IDX_POSE, _IDX_ACTIVE, _IDX_PASSIVE)
     found = tuple(
@@ -146,5 +155,24 @@ def _terms_function(robot):
             return None
         return tau, pose_assembled
 
+    assemble_law = assemble_law_kernel  # the dispatcher: it type-checks the caller's arrays
+    codes = {"ctc": LAW_CTC, "smc": LAW_SMC, "nn": LAW_NN}
+
+    def control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d):
+        try:
+            status = assemble_law(work, q_active, dq_active,
+                                  nominal_pose if pose is None else pose, q_d, dq_d, ddq_d,
+                                  codes[law], gains)  # fmt: skip
+        except (TypeError, ValueError, KeyError):
+            return None
+        if status != OK:
+            return None
+        M = crba(model, data, q)
+        nle = nle_of(model, data, q, v)
+        tau, pose_assembled = empty(3), empty(3)
+        if torque(work, M, nle, tau, pose_assembled) != OK:
+            return None
+        return tau, pose_assembled
+
     terms.work = work
-    return terms, computed_torque
+    return terms, computed_torque, control_law

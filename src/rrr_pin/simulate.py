@@ -221,8 +221,9 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     report_every = max(1, n // 20)
     t = 0.0
     # Fast path (issue 6, rrr_pin.fast_loop): this whole loop compiled, for a plain
-    # ComputedTorque with zero-order hold; it equals the loop below to rounding. None when it
-    # does not apply or stops early: the loop below then runs (and raises) as before.
+    # ComputedTorque, HybridSlidingMode or NeuralGainTuning with zero-order hold; it equals
+    # the loop below to rounding. None when it does not apply or stops early: the loop below
+    # then runs (and raises) as before.
     compiled = None
     if zero_order_hold:
         try:
@@ -231,7 +232,7 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
             pass
         else:
             compiled = simulate_compiled(plant, controller, ref, q, dq, pose, d_seq, dt,
-                                         substeps, torque_limit)
+                                         substeps, torque_limit, dt_control)
     if compiled is not None:
         out, gain_log, step_time = compiled
     try:

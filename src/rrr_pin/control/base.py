@@ -61,6 +61,21 @@ class Controller:
                                "large, the control law overflowed")
         return tau
 
+    def _fused_torque(self, law: str, gains, q_active, dq_active, q_d, dq_d, ddq_d):
+        """tau [N m] of the law named `law` ("ctc", "smc", "nn") with its gains vector (the
+        layout of `rrr_pin.fast.LAW_CTC`) from the model's compiled fast path, the same
+        numbers as the numpy law to rounding; None when there is no fast path or an input is
+        unusual (lists, non-finite, singular state, overflow): `compute` then validates."""
+        fast = getattr(self.model, "_fast_path", None)
+        law_function = getattr(fast(), "control_law", None) if fast is not None else None
+        if law_function is None:
+            return None
+        result = law_function(law, gains, q_active, dq_active, self._pose, q_d, dq_d, ddq_d)
+        if result is None:
+            return None
+        tau, self._pose = result
+        return tau
+
     def _command(self, e, de, ddq_d) -> np.ndarray:
         """Return the commanded joint acceleration q'' [rad/s^2]."""
         raise NotImplementedError

@@ -44,6 +44,15 @@ class HybridSlidingMode(Controller):
         self.ks = diagonal_gain("ks", ks)
         self.psi = diagonal_gain("psi", psi)
 
+    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
+        # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
+        # anything unusual, and the generic `Controller.compute` validates and raises
+        gains = np.concatenate((self.kp, self.kv, self.lam, self.ks, self.psi))
+        tau = self._fused_torque("smc", gains, q_active, dq_active, q_d, dq_d, ddq_d)
+        if tau is not None:
+            return tau
+        return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
+
     def _command(self, e, de, ddq_d):
         s = de + self.lam * e
         return ddq_d + self.kp * e + self.kv * de + self.ks * saturation(s, self.psi)
