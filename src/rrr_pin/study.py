@@ -17,7 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from . import plots
-from .scenario import Scenario, run
+from .scenario import Scenario, build, run
+
+TIMED_STEPS = 500
+"""States of each run at which the controller's compute is re-timed for the report."""
 
 PAPER_FIGURES = {
     ("nominal", "xy"): 4, ("nominal", "errors"): 5, ("nominal", "gains"): 6,
@@ -61,6 +64,26 @@ def _ranking(rows: dict, key: str, tolerance: float = 0.01) -> str:
     return text
 
 
+def controller_step_time(scenario: Scenario, result) -> tuple[float, float]:
+    """Return (median, p99) [us] of the scenario's controller `compute` replayed at
+    TIMED_STEPS recorded states of `result`: the same measurement for every law, which the
+    simulator's step times are not (its compiled loop times controller and plant together)."""
+    controller = build(scenario)[1]
+    controller.reset(result.pose[0])
+    picks = np.linspace(0, len(result.time) - 1, min(TIMED_STEPS, len(result.time))).astype(int)
+    times = np.empty(len(picks))
+    zero = np.zeros(3)
+    for j, k in enumerate(picks):
+        # fresh writable arrays, as a control loop has: the result's arrays are read-only,
+        # which numba's typed kernels refuse (the fallback would time the slow path)
+        state = tuple(np.array(a[k]) for a in (result.q_a, result.dq_a, result.q_d,
+                                               result.dq_d)) + (zero,)
+        started = time.perf_counter()
+        controller.compute(*state)
+        times[j] = time.perf_counter() - started
+    return 1e6 * float(np.median(times)), 1e6 * float(np.percentile(times, 99))
+
+
 def _verdict(holds: list[bool]) -> str:
     return "supported" if all(holds) else "contradicted" if not any(holds) else "partly"
 
@@ -102,11 +125,13 @@ def _claims(table: dict) -> list[str]:
 def _report(table: dict, figures: dict, seconds: float) -> str:
     head = ("| scenario | controller | RMS e [mrad] | max e [mrad] | max e after 1 s [mrad] | "
             "avg % error (max joint) | RMS pose err [um] | max |tau| [N m] | RMS tau [N m] | "
-            "step median / p99 [us] |")
+            "controller step median / p99 [us] |")
     lines = ["# rrr_pin: the paper's study, reproduced", "",
              "Produced by `rrr-pin reproduce`; every number comes from the simulations of this "
              f"run ({seconds:.1f} s). Plant and model are the paper profile (Table 1); "
-             "1 kHz control with zero-order hold, RK4. Errors e = q_d - q_a.", "",
+             "1 kHz control with zero-order hold, RK4. Errors e = q_d - q_a. Controller step: "
+             "one `compute` call (model terms + law), re-timed at 500 recorded states of "
+             "each run.", "",
              head, "|" + "---|" * 10]
     for scenario, rows in table.items():
         for controller, m in rows.items():
@@ -116,7 +141,7 @@ def _report(table: dict, figures: dict, seconds: float) -> str:
                 f"{1e3 * m['max_joint_error_after_settling_rad']:.4g} | "
                 f"{max(m['average_percentage_error']):.3g} | {1e6 * m['rms_pose_error_m']:.4g} | "
                 f"{m['max_abs_torque_Nm']:.4g} | {m['rms_torque_Nm']:.4g} | "
-                f"{m['step_time_median_us']:.1f} / {m['step_time_p99_us']:.1f} |")
+                f"{m['controller_step_median_us']:.1f} / {m['controller_step_p99_us']:.1f} |")
     lines += ["", "## The paper's claims against these numbers", ""] + _claims(table)
     lines += ["", "## Figures", ""]
     for (scenario, quantity), path in figures.items():
@@ -150,6 +175,8 @@ def reproduce(out_dir: str | Path, duration: float | None = None, log=print) -> 
             done += 1
             t0 = time.perf_counter()
             result, metric = run(scenario)
+            metric["controller_step_median_us"], metric["controller_step_p99_us"] = (
+                controller_step_time(scenario, result))
             results[scenario.controller] = result
             table[name][scenario.controller] = metric
             log(f"[{done:2d}/{total}] {name:16s} {scenario.controller:3s}  "
