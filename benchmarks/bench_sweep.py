@@ -97,14 +97,16 @@ def client_memory(rollouts: int = 10_000) -> dict:
             "peak_mib": int(peak_kib) / 1024}
 
 
-def rows(quick: bool = False) -> list[dict]:
-    """Return the benchmark table rows (`quick`: smaller sweeps, same measurements)."""
-    rates = scaling(6 if quick else 16)
-    memory = client_memory(1_000 if quick else 10_000)
+def rows(quick: bool = False, *, seeds: int | None = None, repeats: int = 3,
+         rollouts: int | None = None) -> list[dict]:
+    """Return the benchmark table rows (`quick`: smaller sweeps, same measurements;
+    `seeds`, `repeats`, `rollouts` override the sizes, for tests)."""
+    rates = scaling(seeds or (6 if quick else 16), repeats)
+    memory = client_memory(rollouts or (1_000 if quick else 10_000))
     efficiency = rates[2] / (2 * rates[1])
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     return [
-        {"name": "sweep, 1 worker (0.5 s rollouts, chunk 2, best of 3)",
+        {"name": f"sweep, 1 worker (0.5 s rollouts, chunk 2, best of {repeats})",
          "value": round(rates[1], 3), "unit": "rollouts/s", "goal": ""},
         {"name": "sweep, 2 workers (same)", "value": round(rates[2], 3), "unit": "rollouts/s",
          "goal": ""},

@@ -1,6 +1,7 @@
 """Sampling and reference computations shared by the physics tests."""
 
 import numpy as np
+import pinocchio as pin
 
 from rrr_pin import RrrPinError
 
@@ -23,10 +24,29 @@ def random_states(robot, n, seed=0, speed=2.0):
         yield q_active, rng.uniform(-speed, speed, 3), pose
 
 
+def closure_consistent_velocity(robot, q, dq_active):
+    """The full q-dot (9,) that keeps the closures and has the actuated rates `dq_active`:
+    the null space of the closure Jacobian taken from Pinocchio's frame Jacobians here (SVD),
+    not from `Robot.velocity` (whose W is what the tests check)."""
+    model, data = robot.model, robot.model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    rows = []
+    for i in (1, 2, 3):
+        J = [pin.getFrameJacobian(model, data, model.getFrameId(name),
+                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:2]
+             for name in (f"tip_{i}", f"vertex_{i}")]
+        rows.append(J[0] - J[1])
+    _, sigma, vt = np.linalg.svd(np.vstack(rows))
+    assert sigma[-1] > 1e-8 * sigma[0]  # full row rank: the null space is 3-dimensional
+    null = vt[len(sigma):].T  # (9, 3)
+    return null @ np.linalg.solve(null[robot.idx_active], dq_active)
+
+
 def constraint_dynamics_acceleration(robot, q_active, dq_active, tau, pose):
     """Full q-ddot from Pinocchio's own constrained dynamics on the same closures."""
     q = robot.configuration(q_active, pose)
-    v = robot.velocity(q_active, dq_active, pose)
+    v = closure_consistent_velocity(robot, q, np.asarray(dq_active, dtype=float))
     tau_full = np.zeros(robot.model.nv)
     tau_full[robot.idx_active] = tau
     return robot.closures.constraint_dynamics()(q, v, tau_full)

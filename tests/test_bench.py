@@ -31,7 +31,7 @@ def test_warm_up_builds_every_kernel():
     assert bench.warm_up() > 0
     from rrr_pin import fast
 
-    for kernel in (fast.assemble_kernel, fast.project_kernel, fast.assemble_ctc_kernel,
+    for kernel in (fast.assemble_kernel, fast.project_kernel, fast.assemble_law_kernel,
                    fast.torque_kernel, fast.forward_kinematics_into,
-                   fast.closed_loop_ctc_kernel):
+                   fast.closed_loop_kernel):
         assert kernel.signatures, kernel  # compiled (or loaded from the cache)

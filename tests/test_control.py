@@ -36,7 +36,8 @@ def test_ctc_error_follows_the_closed_form_linear_dynamics(robot):
 def test_smc_and_nn_errors_converge_on_the_circle(robot, controller):
     result = simulate(robot, controller(robot), T.circle(), duration=1.0, initial_error=0.01)
     error = np.abs(result.joint_error)
-    assert error[0].max() == pytest.approx(0.01)
+    # most of the 0.01 rad initial error gone within 0.1 s, and 98 % within 0.5 s
+    assert error[result.time > 0.1].max() < 0.5 * 0.01
     assert error[result.time > 0.5].max() < 0.01 * 0.02
     assert np.all(np.isfinite(result.tau))
 
@@ -70,6 +71,27 @@ def test_nn_output_is_bounded_by_psi_when_the_sigmoid_saturates(robot):
         pytest.approx(psi))
 
 
+@pytest.mark.parametrize("scale", [1e2, 1e6, 1e300])
+def test_compiled_nn_law_is_bounded_by_psi_too(robot, scale):
+    """The compiled law (fast_terms control_law "nn") saturates like `_command`: with
+    ddq_d = 0 the commanded acceleration M_hat^-1 (tau - h_hat) stays within Psi = 2 / Y_g."""
+    ctrl = NeuralGainTuning(robot, yg=0.01)
+    psi = 2 / ctrl.yg
+    pose = robot.params.nominal_pose
+    q_active, dq_active = robot.inverse_kinematics(pose), np.array([0.1, -0.2, 0.05])
+    q_d = q_active + scale * np.array([1.0, -1.0, 0.5])
+    gains = np.concatenate((ctrl.kp, ctrl.kv, (ctrl.mu_p, ctrl.mu_v, ctrl.yg, 1.0)))
+    result = robot._fast_path().control_law("nn", gains, q_active, dq_active, pose, q_d,
+                                            np.zeros(3), np.zeros(3))
+    assert result is not None  # the compiled law ran (no fallback)
+    tau = result[0]
+    M_hat, h_hat, _ = robot.terms(q_active, dq_active, pose, reference=True)
+    command = np.linalg.solve(M_hat, tau - h_hat)
+    assert np.all(np.isfinite(tau))
+    assert np.all(np.abs(command) <= psi * (1 + 1e-9))
+    assert np.abs(command).max() == pytest.approx(psi, rel=1e-6)  # saturated
+
+
 def test_saturation_is_linear_inside_the_boundary_layer():
     psi = np.array([0.08, 0.06, 0.02])
     assert saturation(np.array([0.04, -0.03, 0.01]), psi) == pytest.approx([0.5, -0.5, 0.5])
@@ -90,7 +112,28 @@ def test_controllers_use_their_own_model(robot):
     (lambda r: ComputedTorque(r, kv=[1, 2]), "kv: expected a finite scalar or 3"),
     (lambda r: HybridSlidingMode(r, psi=0), "psi: expected positive"),
     (lambda r: NeuralGainTuning(r, yg=np.nan), "yg"),
+    (lambda r: NeuralGainTuning(r, mu_p=[1.0, 2.0, 3.0]), "mu_p: expected a single finite"),
+    (lambda r: NeuralGainTuning(r, mu_v=np.array([100.0, 0, 0])), "mu_v: expected a single"),
+    (lambda r: NeuralGainTuning(r, yg=(0.01, 0.02, 0.03)), "yg: expected a single finite"),
+    (lambda r: NeuralGainTuning(r, mu_p=-1.0), "mu_p: expected >= 0"),
 ])
 def test_bad_gains_are_rejected(robot, make, match):
     with pytest.raises(InvalidInput, match=match):
         make(robot)
+
+
+@pytest.mark.parametrize("kind", [ComputedTorque, HybridSlidingMode])
+def test_a_reassigned_gain_is_used_and_an_in_place_change_is_refused(robot, kind):
+    state = (robot.inverse_kinematics([0.21, 0.21, 0]), np.array([0.1, 0.2, -0.1]))
+    ref = (state[0] + 0.01, np.zeros(3), np.ones(3))
+    ctrl = kind(robot)
+    ctrl.reset([0.21, 0.21, 0])
+    before = ctrl.compute(*state, *ref)
+    ctrl.kp = np.full(3, 2000.0)  # a new array: the cached gains vector follows it
+    after = ctrl.compute(*state, *ref)
+    fresh = kind(robot, kp=2000.0)
+    fresh.reset([0.21, 0.21, 0])
+    assert after == pytest.approx(fresh.compute(*state, *ref), rel=1e-12)
+    assert not np.allclose(after, before)
+    with pytest.raises(ValueError, match="read-only"):
+        ctrl.kv[0] = 1.0  # would go unseen by the cached vector

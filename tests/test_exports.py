@@ -137,7 +137,8 @@ def test_mujoco_forward_dynamics_agree_with_ours(robot):
 
 
 def test_mujoco_dynamics_check_detects_a_wrong_mass():
-    """The comparison above is sensitive: a 1 % platform mass error shows up well above 1e-3."""
+    """The comparison above is sensitive: masses and inertias 5 % heavier (every link and the
+    platform, `with_inertia_error(0.05)`) show up well above its 1e-3 tolerance."""
     robot = Robot.from_profile("paper")
     heavier = RobotParams().with_inertia_error(0.05)
     model = _mujoco_model(heavier)

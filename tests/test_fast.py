@@ -146,10 +146,12 @@ def test_parallel_singularity_raises_like_reference(paper):
 def test_errors_are_the_reference_errors(paper):
     nominal = paper.params.nominal_pose
     q_active = paper.inverse_kinematics(nominal)
-    with pytest.raises((ForwardKinematicsError, SingularConfiguration), match="forward kin"):
+    with pytest.raises(ForwardKinematicsError, match="forward kin") as info:
         paper.terms([0.0, np.pi, 0.0], np.zeros(3), nominal)
-    with pytest.raises((ForwardKinematicsError, SingularConfiguration), match="forward kin"):
+    assert np.array_equal(info.value.guess, nominal)
+    with pytest.raises(ForwardKinematicsError, match="forward kin") as info:
         paper.forward_kinematics([0.0, np.pi, 0.0], nominal)
+    assert np.array_equal(info.value.guess, nominal)
     for bad, name in (([np.nan, 0, 0], "q_active"), ([0, 0], "q_active"), ("abc", "q_active")):
         with pytest.raises(InvalidInput, match=name):
             paper.terms(bad, np.zeros(3), nominal)
@@ -203,3 +205,23 @@ def test_overflowing_rates_are_rejected(paper):
     q_active = paper.inverse_kinematics(nominal)
     with pytest.raises(InvalidInput, match="dq_active.*finite Coriolis"):
         paper.terms(q_active, [1e200, 0.0, 0.0], nominal)
+
+
+def test_reference_terms_run_no_compiled_code():
+    robot = Robot.from_profile("paper")  # fresh: no fast path built yet
+    pose = robot.params.nominal_pose + np.array([0.003, -0.002, 0.05])
+    q_active = robot.inverse_kinematics(pose)
+    M_hat, h_hat, assembled = robot.terms(q_active, np.ones(3), pose, reference=True)
+    robot.configuration(q_active, pose, reference=True)
+    assert robot._fast is None  # the reference path never built (or called) the kernels
+    fast = robot.terms(q_active, np.ones(3), pose)
+    assert _close(fast[0], M_hat, 1e-12) and _close(fast[1], h_hat, 1e-12)
+
+
+def test_a_joint_order_the_kernels_do_not_fit_falls_back_to_the_reference():
+    robot = Robot.from_profile("paper")
+    robot.idx_passive = robot.idx_passive.copy()
+    robot.idx_passive[[0, 1]] = robot.idx_passive[[1, 0]]  # as another URDF order would be
+    fast = robot._fast_path()  # RrrPinError inside FastTerms: no crash, the numpy path
+    assert not hasattr(fast, "control_law")
+    assert fast.terms.keywords == {"reference": True}

@@ -7,13 +7,14 @@ from helpers import random_states
 
 from rrr_pin import InvalidInput, Robot, RobotParams, fast, fast_loop
 from rrr_pin.control import ComputedTorque, Controller, HybridSlidingMode, NeuralGainTuning
+from rrr_pin.errors import GainOverflow
 from rrr_pin.simulate import (
     GaussianDisturbance,
     SimulationError,
     SinusoidalDisturbance,
     simulate,
 )
-from rrr_pin.trajectory import circle
+from rrr_pin.trajectory import circle, sample
 
 
 class PythonLoopCTC(ComputedTorque):
@@ -122,13 +123,17 @@ def test_nn_gain_overflow_raises_as_in_python_loop(paper):
     # kp0 + mu_p e^2 sech^2 overflows at the first step (yg keeps Y_g x small, tau finite)
     gains = {"kp0": 1.796e308, "mu_p": 1.7e308, "yg": 1e-307}
     kwargs = {"duration": 0.05, "initial_error": 0.05}
-    with pytest.raises(InvalidInput, match="gain update") as fast_info:
+    with pytest.raises(GainOverflow, match="nn gain update overflowed") as fast_info:
         with np.errstate(over="ignore"):
             simulate(paper, NeuralGainTuning(paper, **gains), circle(), **kwargs)
-    with pytest.raises(InvalidInput, match="gain update") as python_info:
+    with pytest.raises(GainOverflow, match="nn gain update overflowed") as python_info:
         with np.errstate(over="ignore"):
             simulate(paper, PythonLoopNN(paper, **gains), circle(), **kwargs)
     assert str(fast_info.value) == str(python_info.value)
+    error = fast_info.value  # the gains and errors that overflowed, not a blamed input
+    assert not isinstance(error, InvalidInput)
+    assert np.all(error.kp == 1.796e308) and np.all(error.kv == 50.0)
+    assert error.e == pytest.approx([-0.05] * 3) and np.all(np.isfinite(error.de))
 
 
 @pytest.mark.parametrize("law", sorted(LAWS))
@@ -194,3 +199,15 @@ def test_fused_law_falls_back_for_odd_inputs(paper, law):
         ctrl.compute(q_active, np.zeros(3), [np.nan, 0, 0], np.zeros(3), np.zeros(3))
     with pytest.raises(InvalidInput, match="ddq_d"):
         ctrl.compute(q_active, np.zeros(3), q_active, np.zeros(3), np.zeros(2))
+
+
+def test_the_compiled_loop_refuses_a_misshapen_disturbance(paper):
+    """The kernel reads one disturbance row per step with no bounds check: refuse before it."""
+    ref = sample(paper, circle(), np.arange(11) / 1000.0)
+    controller = ComputedTorque(paper)
+    pose = ref.pose[0]
+    controller.reset(pose)
+    for bad in (np.zeros((11, 2)), np.zeros((10, 3)), np.full((11, 3), np.nan)):
+        with pytest.raises(InvalidInput, match=r"disturbance: expected finite torques of shape"):
+            fast_loop.simulate_compiled(paper, controller, ref, ref.q[0], ref.dq[0], pose, bad,
+                                        1e-3, 1, None, 1e-3)

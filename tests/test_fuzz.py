@@ -12,10 +12,6 @@ dynamics returns the torque, ...).
 The cases tried are counted per entry point and printed when the module ends (shown with
 ``pytest -s``; the last line is ``fuzz: N cases tried``). ``FUZZ_DISCOVER=1`` records every
 distinct failure instead of stopping at the first, and prints them all at the end.
-
-Defects found in modules this file does not own are pinned by the strict-xfail tests at the
-end (KNOWN_DEFECTS); the fuzz strategies steer around exactly those inputs until they are
-fixed, when the xfail turns into a failure that says so.
 """
 
 import contextlib
@@ -477,6 +473,21 @@ def test_calibration_loader(tmp_path_factory, cut, noise, garble):
         assert len(calibration.servos) == 3
 
 
+@FUZZ
+@given(st.integers(0, 3000), st.binary(max_size=30), st.booleans())
+def test_sweep_config_loader(tmp_path_factory, cut, noise, garble):
+    from rrr_pin.sweep_config import SweepConfig
+
+    valid = (Path(__file__).resolve().parents[1] / "examples" / "sweep_small.toml").read_bytes()
+    path = tmp_path_factory.mktemp("sweep") / "s.toml"
+    path.write_bytes(valid[:cut] + (noise if garble else b""))
+    config, _ = call("SweepConfig.load", SweepConfig.load, path)
+    if config is not None and cut >= len(valid) and not garble:
+        assert len(config.plan) > 0
+    call("SweepConfig.load", SweepConfig.load, path.with_name("missing.toml"))
+    call("SweepConfig.load", SweepConfig.load, path.parent)  # a directory
+
+
 _SAVED = {}
 
 
@@ -500,8 +511,8 @@ FLAGS = ["--profile", "--params", "--pose", "-o", "--rate", "--duration", "--mod
 
 
 @FUZZ
-@given(st.sampled_from(["info", "urdf", "mjcf", "check-urdf", "simulate", "servo", "nonsense",
-                        ""]),
+@given(st.sampled_from(["info", "urdf", "mjcf", "check-urdf", "simulate", "servo", "sweep",
+                        "nonsense", ""]),
        st.lists(st.sampled_from(FLAGS) | st.sampled_from(FLAG_VALUES) | st.text(max_size=5),
                 max_size=6),
        st.sampled_from(["garbage", "truncated", "missing", "directory"]))
@@ -525,6 +536,10 @@ def test_cli_flags(tmp_path_factory, command, words, file_kind):
         words = words + ["-o", str(folder / "out.xml")]
     if command == "check-urdf":
         words = [str(params_file)] + words
+    if command == "sweep":  # never a valid sweep file (no rollout is run): garbage, a
+        # params file (its tables are unknown to a sweep), a missing file or a directory
+        words = ["--config", str(params_file), *words, "--out", str(folder / "sweep"),
+                 "--workers", "0", "--no-progress"]
     argv = [command, *words] if command else words
     if "--params" in argv:
         argv.insert(argv.index("--params") + 1, str(params_file))
@@ -639,11 +654,14 @@ def test_mujoco_plant(quiet_mujoco, state, tau, dt):
 
 
 @FUZZ
-@given(numbers_any, numbers_any, numbers_any, st.floats(0.05, 2.0))
+# half the draws are positive numbers around MJCF_RANGES, so whole links get built often
+@given(*[st.floats(1e-13, 1e7) | numbers_any.map(lambda v: v)] * 3, st.floats(0.05, 2.0))
 def test_mjcf_export(quiet_mujoco, length, mass, inertia, scale):
     from rrr_pin.exports import mjcf_string
 
-    params, _ = call("RobotParams()", RobotParams, base_side=length)
+    # hostile length, mass and inertia reach the export (MJCF_RANGES) through the links
+    link, _ = call("LinkParams()", LinkParams, length, mass, inertia)
+    params = None if link is None else call("RobotParams()", RobotParams, active=link)[0]
     if params is None:
         params = rrr_pin.profile("paper").scaled(scale)
     text, _ = call("mjcf_string", mjcf_string, params)

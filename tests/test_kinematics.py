@@ -180,8 +180,15 @@ def test_parallel_singularity_is_detected(robot):
     q_active = robot.inverse_kinematics(pose)
     measure = robot.singularity(q_active, pose)
     assert measure.parallel < 1e-9 and measure.serial > 0.1
-    with pytest.raises(SingularConfiguration, match="parallel singularity"):
-        robot.mass_matrix(q_active, pose)
+    # every dynamics quantity through W refuses it, the reference path too
+    for quantity in (lambda: robot.mass_matrix(q_active, pose),
+                     lambda: robot.bias(q_active, np.ones(3), pose),
+                     lambda: robot.coriolis_matrix(q_active, np.ones(3), pose),
+                     lambda: robot.gravity_torque(q_active, pose),
+                     lambda: robot.velocity(q_active, np.ones(3), pose),
+                     lambda: robot.terms(q_active, np.ones(3), pose, reference=True)):
+        with pytest.raises(SingularConfiguration, match="parallel singularity"):
+            quantity()
     # the closure Jacobian J_u is numerically singular there too (generic guard)
     q = robot.configuration(q_active, pose)
     sigma = np.linalg.svd(robot.closures.jacobian(q)[:, robot.closures.dependent], compute_uv=False)
@@ -196,6 +203,10 @@ def test_bad_vectors_are_rejected(robot, bad):
         robot.forward_kinematics(bad)
 
 
-def test_fk_without_assembly_raises(robot):
-    with pytest.raises((ForwardKinematicsError, SingularConfiguration), match="forward kinematics"):
-        robot.forward_kinematics([0.0, np.pi, 0.0], guess=NOMINAL)
+@pytest.mark.parametrize("reference", [False, True])
+@pytest.mark.parametrize("guess", [None, NOMINAL + np.array([0.002, -0.001, 0.01])])
+def test_fk_without_assembly_raises_with_the_start_pose(robot, guess, reference):
+    start = robot.params.nominal_pose if guess is None else guess
+    with pytest.raises(ForwardKinematicsError, match="did not converge") as info:
+        robot.forward_kinematics([0.0, np.pi, 0.0], guess=guess, reference=reference)
+    assert np.array_equal(info.value.guess, start)  # the start pose, not the last iterate

@@ -95,6 +95,17 @@ def test_garbage_is_a_protocol_error():
             link.send_pulses((1300, 1500, 1700))
 
 
+def test_wrong_echo_is_refused_and_never_becomes_the_last_ack():
+    with ServoEmulator(wrong_echo={3}) as board:
+        link = connect(board)
+        link.send_pulses((1200, 1500, 1800))  # seq 2
+        with pytest.raises(ServoProtocolError, match=r"'OK 3 T 1301 1501 1701 1300 1500 1700'"
+                           r": the board echoed other targets than \(1300, 1500, 1700\) "
+                           r"\(last acknowledged: OK 2 T 1200 1500 1800") as info:
+            link.send_pulses((1300, 1500, 1700))
+        assert info.value.last_ack.seq == 2 and link.last_ack.seq == 2
+
+
 def test_reply_to_an_unknown_sequence_number_is_a_protocol_error():
     with ServoEmulator() as board:
         link = connect(board)
@@ -176,10 +187,30 @@ def test_dry_run_prints_commands_ending_at_the_ik_of_p2(capsys, tmp_path):
     status = main(["servo", "--dry-run", "--log", str(tmp_path / "dry.csv")])
     assert status == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 101 and lines[0].startswith("T 1 ")
+    # handshake, rate, watchdog, the move to the start and its settle query, then 101 samples
+    assert len(lines) == 5 + 101 + 1 and lines[:3] == ["H 1", "R 2 667 667 667", "W 3 1000"]
+    assert lines[3].startswith("T 4 ") and lines[4] == "Q 5" and lines[5].startswith("T 6 ")
     robot = Robot.from_profile("prototype")
     end = Calibration.load().pulses_us(robot.inverse_kinematics([0.215, 0.101, 0.0]))
-    assert lines[-1] == "T 101 " + " ".join(map(str, end))
+    assert lines[-2:] == ["T 106 " + " ".join(map(str, end)), "Q 107"]
+
+
+def test_dry_run_prints_what_a_real_run_sends(line_plan):
+    dry = []
+    mirror(line_plan, None, echo=dry.append, settle_s=0.0)
+    with ServoEmulator() as board:
+        link = connect(board)
+        mirror(line_plan, link, realtime=False, settle_s=0.0)
+        link.close()
+    assert dry == board.received
+
+
+@pytest.mark.parametrize(("flag", "value"), [("--settle", "-1"), ("--boot-wait", "-0.5"),
+                                           ("--settle", "nan"), ("--timeout", "0")])
+def test_bad_waits_are_refused_naming_the_flag_before_the_port_is_opened(capsys, flag, value):
+    assert main(["servo", "--port", "/dev/no-such-uno", flag, value]) == 2
+    err = capsys.readouterr().err
+    assert f"{flag} must be a finite number of seconds" in err and "no-such-uno" not in err
 
 
 def test_servo_without_port_or_dry_run_is_an_error(capsys):
@@ -217,4 +248,4 @@ def test_dry_run_with_view_serves_the_viewer(capsys, tmp_path):
     assert status == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("http://127.0.0.1:")
-    assert len(out) == 1 + 41 and out[-1].startswith("T 41 ")
+    assert len(out) == 1 + 5 + 41 + 1 and out[-2].startswith("T 46 ") and out[-1] == "Q 47"

@@ -270,3 +270,41 @@ def test_mirroring_the_line_ends_at_the_ik_of_p2(board, tmp_path, capsys):
     log = np.genfromtxt(log_path, delimiter=",", names=True)
     for i in (1, 2, 3):
         np.testing.assert_array_equal(log[f"pulse_ack_us_{i}"], log[f"pulse_cmd_us_{i}"])
+
+
+def test_a_second_run_waits_for_the_travel_back_to_its_start(board):
+    """The start is reached at the rate limit from wherever the board is: after a run to P2,
+    the next run's start P1 is ~2.4 s away at 8 deg/s (the wait must measure to sample 0,
+    not to the plan's last target, where the board already is)."""
+    from rrr_pin import trajectory
+    from rrr_pin.servo_mirror import mirror, plan_mirroring
+
+    robot, calibration = Robot.from_profile("prototype"), Calibration.load()
+    plan = plan_mirroring(robot, trajectory.line(duration=4.5), calibration, rate_hz=10.0,
+                          speed_deg_s=8.0)
+    link = connect(board)
+    for _ in range(2):
+        record = mirror(plan, link, settle_s=0.1, watchdog_ms=0)
+        assert record.final.targets_us == tuple(int(p) for p in plan.pulses_us[-1])
+        np.testing.assert_array_equal(record.acked_us, plan.pulses_us)
+    link.close()
+    board.stop()
+
+
+def test_after_detach_the_next_target_is_rate_limited(board):
+    link = connect(board)
+    link.set_rate((200, 200, 200))
+    link.set_watchdog(0)
+    link.send_pulses((1000, 1500, 2000))  # the first target after reset: taken at once
+    wait_simulated(board, 0.1)
+    link.detach()
+    wait_simulated(board, 0.1)
+    reply = link.send_pulses((2000, 1500, 1000))  # 5 s of travel at 200 us/s
+    assert reply.values[3:6] == (1000, 1500, 2000)  # resumed from where it was, no jump
+    wait_simulated(board, 0.5)
+    state = link.query()
+    assert state.attached_mask == 7 and 1050 < state.outputs_us[0] < 1150
+    link.close()
+    measured = board.stop()
+    for pin in (9, 11):
+        assert within_rate(measured[pin][:, 1], 200.0)

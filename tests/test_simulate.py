@@ -1,12 +1,13 @@
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
-from rrr_pin import InvalidInput, Robot, SingularConfiguration
+from rrr_pin import ForwardKinematicsError, InvalidInput, Robot, SingularConfiguration
 from rrr_pin import trajectory as T
 from rrr_pin.cli import main
-from rrr_pin.control import ComputedTorque, NeuralGainTuning
+from rrr_pin.control import ComputedTorque, Controller, NeuralGainTuning
 from rrr_pin.metrics import metrics
 from rrr_pin.simulate import (
     ConstantDisturbance,
@@ -63,9 +64,17 @@ def test_result_save_and_load_round_trip(robot, tmp_path):
     path = result.save(tmp_path / "r.npz")
     loaded = SimulationResult.load(path)
     assert loaded.info == result.info
-    for name in ("time", "q_a", "dq_a", "q_d", "pose", "pose_desired", "tau", "step_time"):
-        assert np.array_equal(getattr(loaded, name), getattr(result, name))
-    assert np.array_equal(loaded.gains["kp"], result.gains["kp"])
+    checked = 0
+    for f in dataclasses.fields(SimulationResult):
+        if f.name in ("gains", "info"):
+            continue
+        # NaN (untimed compiled steps) must survive too
+        assert np.array_equal(getattr(loaded, f.name), getattr(result, f.name), equal_nan=True)
+        checked += 1
+    assert checked == 10  # every array field, dq_d and disturbance included
+    assert set(loaded.gains) == set(result.gains) == {"kp", "kv"}
+    for name in result.gains:
+        assert np.array_equal(loaded.gains[name], result.gains[name])
     with pytest.raises(ValueError, match="read-only"):
         result.q_a[0, 0] = 1.0
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
@@ -145,3 +154,168 @@ def test_convergence_time_of_an_exponential_decay():
         tau=q_d, disturbance=q_d, step_time=np.zeros(n), info={})
     # the error last exceeds 5 % of its peak at t = ln(20) / 10
     assert metrics(result)["convergence_time_s"] == pytest.approx(np.log(20) / 10, abs=1e-3)
+
+
+CROSSING = T.Line((0.16, 0.19, 0.45), (0.16, 0.19, 0.55))
+"""theta3 passes -pi near t = 0.54 s on the paper profile."""
+
+
+@pytest.mark.parametrize("zero_order_hold", [True, False])
+def test_a_path_where_a_joint_crosses_pi_simulates_and_tracks(robot, zero_order_hold):
+    duration = 1.1  # past the crossing (t = 1.0 s)
+    result = simulate(robot, ComputedTorque(robot), CROSSING, duration=duration,
+                      zero_order_hold=zero_order_hold)
+    assert result.q_a[:, 2].min() < -np.pi < result.q_a[:, 2].max()
+    # CTC on a perfect model with no disturbance tracks to integration error
+    assert np.abs(result.joint_error).max() < 1e-5
+    assert metrics(result)["max_pose_error_m"] < 1e-6
+
+
+class _ShortDisturbance:
+    """A duck-typed disturbance model whose sequence has the wrong shape."""
+
+    name = "short"
+
+    def __init__(self, make):
+        self.make = make
+
+    def sequence(self, times, rng):
+        return self.make(len(times))
+
+
+@pytest.mark.parametrize("make", [
+    lambda n: np.ones((n, 2)),
+    lambda n: np.ones((n - 1, 3)),
+    lambda n: np.ones(n),
+    lambda n: np.where(np.arange(3 * n).reshape(n, 3) == 7, np.nan, 0.0),
+])
+def test_a_disturbance_sequence_of_the_wrong_shape_or_not_finite_is_rejected(robot, make):
+    with pytest.raises(InvalidInput, match=r"disturbance: .* shape \(51, 3\)"):
+        simulate(robot, ComputedTorque(robot), T.circle(), duration=0.05,
+                 disturbance=_ShortDisturbance(make))
+
+
+@pytest.mark.parametrize(("make", "match"), [
+    (lambda: GaussianDisturbance(std=-1.0), "std"),
+    (lambda: GaussianDisturbance(std=float("nan")), "std"),
+    (lambda: GaussianDisturbance(limit=0.0), "limit"),
+    (lambda: ConstantDisturbance((1.0, 2.0)), "value"),
+    (lambda: ConstantDisturbance((1.0, np.inf, 0.0)), "value"),
+    (lambda: SinusoidalDisturbance(amplitude=(1.0,)), "amplitude"),
+    (lambda: SinusoidalDisturbance(frequency=-1.0), "frequency"),
+    (lambda: SinusoidalDisturbance(phase=(0.0, 1.0)), "phase"),
+])
+def test_disturbance_models_validate_their_fields(make, match):
+    with pytest.raises(InvalidInput, match=match):
+        make()
+
+
+@pytest.mark.parametrize("seed", [None, -1, 1.5, "3", True])
+def test_a_bad_seed_is_rejected_before_the_run(robot, seed):
+    calls = []
+    with pytest.raises(InvalidInput, match="seed: expected an integer >= 0"):
+        simulate(robot, ComputedTorque(robot), T.circle(), duration=0.05, seed=seed,
+                 progress=calls.append)
+    assert calls == []  # nothing ran
+
+
+def test_compiled_loop_step_times_are_per_step_measurements(robot):
+    result = simulate(robot, NeuralGainTuning(robot), T.circle(), duration=0.7)
+    assert result.info["compiled_loop"]
+    timed = np.isfinite(result.step_time)
+    assert timed.sum() == 500 and timed[0] and timed[-1]
+    assert np.all(result.step_time[timed] > 0)
+    m = metrics(result)
+    # measured one by one, not the loop's wall time spread evenly
+    assert len(np.unique(result.step_time[timed])) > 10
+    assert m["step_time_median_us"] < m["step_time_p99_us"]
+
+
+class _SingularModel(Controller):
+    """A controller whose own model reports a parallel singularity (or a lost assembly)."""
+
+    error = None
+
+    def terms(self, q_active, dq_active):
+        raise self.error
+
+    def _command(self, e, de, ddq_d):
+        return ddq_d
+
+
+def test_singularity_in_the_controllers_model_is_not_blamed_on_the_plant(robot):
+    controller = _SingularModel(robot)
+    controller.error = SingularConfiguration("parallel", 1e-4, 1e-3)
+    with pytest.raises(SingularConfiguration,
+                       match=r"parallel singularity .* in the controller's model at t = 0\.0"):
+        simulate(robot, controller, T.circle(), duration=0.05)
+    controller.error = ForwardKinematicsError(np.zeros(3), np.zeros(3), 50, 1.0)
+    with pytest.raises(SimulationError, match="the controller's model lost its assembly"):
+        simulate(robot, controller, T.circle(), duration=0.05)
+
+
+def _known_result(q_d, q_a, pose, pose_desired, step_time=None):
+    n = len(q_d)
+    zeros = np.zeros((n, 3))
+    return SimulationResult(
+        time=np.linspace(0, 2, n), q_a=q_a, dq_a=zeros, q_d=q_d, dq_d=zeros, pose=pose,
+        pose_desired=pose_desired, tau=zeros + 1.0, disturbance=zeros,
+        step_time=np.full(n, 5e-6) if step_time is None else step_time, info={})
+
+
+def test_orientation_error_is_wrapped():
+    n = 11
+    pose_d = np.tile([0.21, 0.21, 3.1], (n, 1))
+    pose = pose_d + [0.0, 0.0, 0.002 - 2 * np.pi]  # 3.1 rad and 3.102 - 2 pi are 2 mrad apart
+    m = metrics(_known_result(np.ones((n, 3)), np.ones((n, 3)), pose, pose_d))
+    assert m["max_orientation_error_rad"] == pytest.approx(0.002, abs=1e-12)
+
+
+def test_percentage_error_of_range_and_per_joint_max_after_settling():
+    n = 201
+    ramp = np.linspace(0.0, 1.0, n)[:, None]
+    q_d = 2.0 + ramp * [0.5, 1.0, 2.0]  # ranges 0.5, 1, 2 rad; mean |q_d| 2.25, 2.5, 3
+    error = np.tile([0.01, 0.02, 0.04], (n, 1))
+    error[np.linspace(0, 2, n) < 1.0] *= 10  # larger before t = 1 s
+    pose = np.tile([0.21, 0.21, 0.0], (n, 1))
+    m = metrics(_known_result(q_d, q_d - error, pose, pose))
+    mean_e = (100 * np.array([0.1, 0.2, 0.4]) + 101 * np.array([0.01, 0.02, 0.04])) / 201
+    assert m["average_percentage_error_of_range"] == pytest.approx(
+        100 * mean_e / [0.5, 1.0, 2.0])
+    assert m["average_percentage_error"] == pytest.approx(100 * mean_e / [2.25, 2.5, 3.0])
+    assert m["max_joint_error_after_settling_per_joint_rad"] == pytest.approx([0.01, 0.02, 0.04])
+    assert m["max_joint_error_per_joint_rad"] == pytest.approx([0.1, 0.2, 0.4])
+
+
+def test_undefined_metrics_are_null_in_json():
+    n = 11
+    q_d = np.zeros((n, 3))
+    q_d[:, 0] = 1.0  # joints 2 and 3 at rest at 0: both percentages undefined
+    pose = np.tile([0.21, 0.21, 0.0], (n, 1))
+    m = metrics(_known_result(q_d, q_d, pose, pose, step_time=np.full(n, np.nan)))
+    assert m["average_percentage_error"] == [0.0, None, None]
+    assert m["average_percentage_error_of_range"] == [None, None, None]
+    assert m["step_time_median_us"] is None and m["step_time_p99_us"] is None
+    json.dumps(m, allow_nan=False)
+
+
+def test_cli_circle_on_prototype_profile_says_use_paper(tmp_path, capsys):
+    assert main(["simulate", "--profile", "prototype", "--trajectory", "circle",
+                 "--out", str(tmp_path)]) == 2
+    assert "the paper's circle lies in the paper profile's workspace: use --profile paper" in (
+        capsys.readouterr().err)
+
+
+def test_cli_simulate_takes_params_substeps_and_a_torque_limit(tmp_path, capsys):
+    params_file = tmp_path / "heavy.toml"
+    profile_params = Robot.from_profile("paper").params
+    dataclasses.replace(profile_params, name="paper-file").save(params_file)
+    out = tmp_path / "sim"
+    assert main(["simulate", "--params", str(params_file), "--controller", "ctc",
+                 "--substeps", "3", "--duration", "0.02", "--out", str(out)]) == 0
+    info = SimulationResult.load(out / "result.npz").info
+    assert (info["profile"], info["substeps"]) == ("paper-file", 3)
+    capsys.readouterr()
+    assert main(["simulate", "--controller", "ctc", "--initial-error", "0.05",
+                 "--torque-limit", "0.01", "--duration", "0.02", "--out", str(out)]) == 2
+    assert "exceeds the limit 0.01 N m" in capsys.readouterr().err

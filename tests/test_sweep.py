@@ -15,8 +15,10 @@ import pyarrow.parquet as pq
 import pytest
 from scipy import stats
 
+import rrr_pin
+from rrr_pin import trajectory
 from rrr_pin.cli import main
-from rrr_pin.scenario import Scenario, run
+from rrr_pin.scenario import Scenario
 from rrr_pin.sweep import (
     ROWS_DIR,
     TIMING_COLUMNS,
@@ -71,14 +73,27 @@ def test_local_cluster_equals_serial_row_for_row(serial, tmp_path):
 
 
 def test_rows_are_the_simulation_metrics(serial):
+    """A row's metrics are those of the simulation its columns describe, built here by hand
+    (model, plant with 30 % inertia error, controller, disturbance) rather than through
+    scenario.run, which the sweep itself calls."""
+    from rrr_pin.control import CONTROLLERS
+    from rrr_pin.metrics import metrics
+    from rrr_pin.simulate import DISTURBANCES, simulate
+
     table = load_results(serial[0]).to_pylist()
-    row = next(r for r in table if r["ok"] and r["model_error"] == 0.3 and r["seed"] == 1)
-    config = SweepConfig.from_dict(BASE)
-    scenario = config.plan[row["index"]].scenario
-    assert scenario["controller"] == row["controller"] and scenario["seed"] == 1
-    _, metrics = run(Scenario(**scenario))
-    for name in ("rms_joint_error_rad", "max_abs_torque_Nm", "max_pose_error_m"):
-        assert row[name] == metrics[name]
+    rows = [r for r in table if r["ok"] and r["model_error"] == 0.3 and r["seed"] == 1]
+    assert {r["controller"] for r in rows} == {"ctc", "smc", "nn"}
+    params = rrr_pin.profile("paper")
+    model, plant = rrr_pin.Robot(params), rrr_pin.Robot(params.with_inertia_error(0.3))
+    for row in rows:
+        assert (row["trajectory"], row["disturbance"], row["initial_error"]) == (
+            "circle", "gaussian", 0.01)
+        result = simulate(plant, CONTROLLERS[row["controller"]](model), trajectory.circle(),
+                          duration=0.04, control_rate=1000.0, substeps=1,
+                          disturbance=DISTURBANCES["gaussian"], seed=1, initial_error=0.01)
+        expected = metrics(result)
+        for name in ("rms_joint_error_rad", "max_abs_torque_Nm", "max_pose_error_m"):
+            assert row[name] == expected[name], (row["controller"], name)
 
 
 def test_failing_rollouts_are_rows_with_reason(serial):
@@ -177,6 +192,19 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
      r"\[random\]\.model_error\.uniform: expected \[lo, hi\] with lo <= hi"),
     (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
                 c.update(random={"samples": 0})), r"\[random\]\.samples"),
+    # a non-list distribution argument is a config error, not a bare TypeError
+    (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
+                c.update(random={"samples": 2, "model_error": {"uniform": 5}})),
+     r"\[random\]\.model_error\.uniform: expected \[lo, hi\]"),
+    # a draw outside the scenario's range names the distribution, not "design"
+    (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
+                c.update(random={"samples": 20, "model_error": {"uniform": [-3.0, -2.0]}})),
+     r"^\[random\]\.model_error\.uniform drew -2\.\d+: scenario\.model_error must be > -1"),
+    # 0 and 0.0 are one value
+    (lambda c: c["grid"].update(model_error=[0, 0.0]), r"\[grid\]\.model_error: duplicate"),
+    # TOML true is not a torque of 1 N m
+    (lambda c: c["sweep"].update(torque_limit=True), r"\[sweep\]\.torque_limit: .*got True"),
+    (lambda c: c["sweep"].update(flush_seconds=True), r"\[sweep\]\.flush_seconds"),
 ])
 def test_bad_config_names_the_field(edit, match):
     raw = copy.deepcopy(BASE)
@@ -194,6 +222,30 @@ def test_cli_bad_config_file_exits_2_naming_the_field(tmp_path, capsys):
     path.write_text("[sweep\n")
     assert main(["sweep", "--config", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "not valid TOML" in capsys.readouterr().err
+
+
+def test_unreadable_config_file_names_the_path(tmp_path, capsys):
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(SweepConfigError, match=r"binary\.toml: not valid TOML"):
+        SweepConfig.load(binary)
+    missing = tmp_path / "missing.toml"
+    with pytest.raises(SweepConfigError, match=r"missing\.toml: cannot read the sweep file"):
+        SweepConfig.load(missing)
+    assert main(["sweep", "--config", str(missing), "--out", str(tmp_path / "o")]) == 2
+    assert "missing.toml: cannot read" in capsys.readouterr().err
+
+
+def test_row_key_does_not_depend_on_number_spelling():
+    as_int, as_float = copy.deepcopy(BASE), copy.deepcopy(BASE)
+    as_int["grid"]["model_error"] = [0, 0.3]
+    as_int["scenario"]["control_rate"] = 1000
+    as_float["scenario"]["control_rate"] = 1000.0
+    as_int["sweep"]["torque_limit"], as_float["sweep"]["torque_limit"] = 50, 50.0
+    a, b = SweepConfig.from_dict(as_int).plan, SweepConfig.from_dict(as_float).plan
+    assert [r.key for r in a] == [r.key for r in b]
+    assert [r.scenario for r in a] == [r.scenario for r in b]
+    assert type(a[0].scenario["model_error"]) is float
 
 
 def test_other_sweep_in_the_directory_is_refused(serial):
@@ -250,3 +302,59 @@ def test_report_summarises_each_group(serial):
     for name in ("errors_box.png", "error_vs_model_error.png", "summary.csv"):
         assert (out / name).stat().st_size > 1000 or name == "summary.csv"
     assert pq.read_metadata(out / "results.parquet").num_rows == 24
+
+
+def test_a_crashing_chunk_cancels_the_chunks_in_flight():
+    from distributed import Client, LocalCluster
+
+    from rrr_pin.sweep import _distributed
+
+    good = Scenario(duration=0.05).to_dict()
+    chunks = [[(0, "bad", "default", {**good, "no_such_field": 1}, None)]] + [
+        [(i, f"k{i}", "default", {**good, "seed": i}, None)] for i in range(1, 8)]
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        with pytest.raises(TypeError, match="no_such_field") as info:
+            list(_distributed(client, iter(chunks), in_flight=4))
+
+        def tasks(dask_scheduler):  # the failed chunk stays (the traceback holds it)
+            return sum(t.state != "erred" for t in dask_scheduler.tasks.values())
+
+        deadline = time.monotonic() + 10
+        while client.run_on_scheduler(tasks) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        # the traceback (kept by the caller) still references the generator's futures
+        assert info.value.__traceback__ is not None
+        assert client.run_on_scheduler(tasks) == 0
+
+
+def test_quantile_bins_count_a_row_on_an_interior_edge_once():
+    from rrr_pin.sweep_report import MAX_LEVELS, _model_error_bins
+
+    values = [float(v) for v in range(MAX_LEVELS + 1)]  # 13 levels: 6 quantile bins
+    _, bins = _model_error_bins({"model_error": values}, list(range(len(values))))
+    assert sorted(i for b in bins for i in b) == list(range(len(values)))
+    assert sum(len(b) for b in bins) == len(values)  # edges 0, 2, 4, ... are rows too
+
+
+def test_report_says_which_facet_values_the_plots_leave_out(tmp_path):
+    raw = {"sweep": {"controllers": ["ctc"]}, "scenario": {"duration": 0.01},
+           "grid": {"initial_error": [0.0, 0.01, 0.02, 0.03, 0.04]}}
+    run_sweep(SweepConfig.from_dict(raw), tmp_path, workers=0, progress=False)
+    text = write_report(tmp_path).read_text()
+    assert ("Plots show only the first 4 of the 5 values of initial_error (0, 0.01, 0.02, "
+            "0.03)") in text
+    assert "| ctc | default | 0.04 |" in text
+
+
+def test_bench_sweep_rows_join_the_bench_table():
+    """`rrr-pin bench --sweep` appends benchmarks/bench_sweep.py's rows (here, small sizes)."""
+    from rrr_pin.bench import Row, format_table, sweep_benchmark
+    from rrr_pin.cli import build_parser
+
+    assert build_parser().parse_args(["bench", "--sweep", "--quick"]).sweep
+    rows = [Row(**r) for r in sweep_benchmark().rows(seeds=1, repeats=1, rollouts=30)]
+    table = format_table(rows)
+    assert [r.unit for r in rows] == ["rollouts/s", "rollouts/s", "", "MiB"]
+    assert all(r.value > 0 for r in rows)
+    assert "sweep client peak RSS, 30 rollouts on 2 workers" in table

@@ -104,3 +104,70 @@ def test_time_grid_rejects_bad_values():
     with pytest.raises(InvalidInput, match="rate"):
         T.time_grid(1.0, float("nan"))
     assert T.time_grid(6.3, 1000)[-1] == pytest.approx(6.3)
+
+
+CROSSING = T.Line((0.16, 0.19, 0.45), (0.16, 0.19, 0.55))
+"""On the paper profile theta3 passes -pi (-3.1398 -> -3.1447 rad) along this line."""
+
+
+def test_joint_reference_is_continuous_where_a_joint_crosses_pi(paper):
+    ref = T.sample(paper, CROSSING, T.time_grid(CROSSING.duration, 1000))
+    assert ref.q[:, 2].min() < -np.pi < ref.q[:, 2].max()  # the path does cross
+    # q_d steps as dq_d says (no 2 pi jump): the trapezoid rule of dq_d over each step
+    steps = np.diff(ref.q, axis=0)
+    expected = 0.5 * (ref.dq[1:] + ref.dq[:-1]) * 1e-3
+    assert np.abs(steps - expected).max() < 1e-8
+    # each sample is still an IK solution, up to a whole turn
+    single = T.sample(paper, CROSSING, ref.time[::97])
+    turns = (ref.q[::97] - single.q) / (2 * np.pi)
+    assert np.abs(turns - np.round(turns)).max() < 1e-12
+
+
+@pytest.mark.parametrize(("make", "match"), [
+    (lambda: T.Line(duration=0.0), "duration"),
+    (lambda: T.Line(duration=-1.0), "duration"),
+    (lambda: T.Line(duration=float("nan")), "duration"),
+    (lambda: T.Line(start=(0.1, 0.2)), "start"),
+    (lambda: T.Line(end=(0.2, np.inf, 0.0)), "end"),
+    (lambda: T.Circle(radius=float("nan")), "radius"),
+    (lambda: T.Circle(radius=-0.01), "radius"),
+    (lambda: T.Circle(center=(0.2, "x")), "center"),
+    (lambda: T.Circle(angular_rate=np.inf), "angular_rate"),
+    (lambda: T.Circle(duration=0), "duration"),
+    (lambda: T.FunctionPath(lambda t: (0, 0, 0), duration=-2.0), "duration"),
+    (lambda: T.FunctionPath(lambda t: (0, 0, 0), duration=1.0, h=0.0), "h"),
+])
+def test_trajectory_fields_are_validated(make, match):
+    with pytest.raises(InvalidInput, match=match):
+        make()
+
+
+def test_non_finite_poses_are_rejected(paper):
+    nan_path = T.FunctionPath(lambda t: (0.21, 0.21, 0.0), duration=1.0)
+    X, dX, ddX = nan_path(np.array([0.0, 0.5]))
+    X[1, 0] = np.nan
+    with pytest.raises(InvalidInput, match="^X: expected finite"):
+        T.joint_reference(paper.params, X, dX, ddX)
+    X[1, 0], dX[0, 2] = 0.21, np.inf
+    with pytest.raises(InvalidInput, match="^dX: expected finite"):
+        T.joint_reference(paper.params, X, dX, ddX)
+
+    class Broken:  # a duck-typed trajectory that returns NaN accelerations
+        duration = 1.0
+
+        def __call__(self, t):
+            X, dX, ddX = nan_path(t)
+            return X, dX, ddX * np.nan
+
+    with pytest.raises(InvalidInput, match="^ddX: expected finite"):
+        T.sample(paper, Broken(), [0.0, 0.5])
+
+
+def test_sampled_path_keeps_its_own_read_only_copies():
+    times = np.array([0.0, 1.0, 2.0])
+    poses = np.array([[0.2, 0.2, 0.0], [0.21, 0.2, 0.0], [0.22, 0.2, 0.0]])
+    path = T.SampledPath(times, poses)
+    times[2], poses[2, 0] = 5.0, 9.0
+    assert path.duration == 2.0 and path.poses[2, 0] == 0.22
+    with pytest.raises(ValueError, match="read-only"):
+        path.times[0] = 1.0

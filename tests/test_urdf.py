@@ -1,12 +1,20 @@
+import io
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+import yourdfpy  # a core dependency: no skip
+from conftest import require
 
-from rrr_pin import Robot, profile
+from rrr_pin import Robot, RobotParams, profile
 from rrr_pin.cli import main
-from rrr_pin.urdf import read_closures, urdf_string
+from rrr_pin.urdf import LoopClosure, read_closures, urdf_string
+
+try:
+    import mujoco
+except ImportError:  # the dev extra is missing: skip here, fail under CI (conftest.require)
+    mujoco = None
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,14 +49,12 @@ def test_closures_are_declared_in_the_urdf():
 
 
 def test_yourdfpy_loads_and_validates():
-    yourdfpy = pytest.importorskip("yourdfpy")
     urdf = yourdfpy.URDF.load(str(ROOT / "urdf" / "rrr_paper.urdf"))
     assert urdf.validate()
     assert len(urdf.actuated_joint_names) == 9
 
 
 def test_yourdfpy_forward_kinematics_agrees_with_pinocchio():
-    yourdfpy = pytest.importorskip("yourdfpy")
     robot = Robot.from_profile("paper")
     pose = np.array([0.22, 0.2, 0.1])
     q = robot.configuration(robot.inverse_kinematics(pose), pose)
@@ -67,7 +73,31 @@ def test_yourdfpy_forward_kinematics_agrees_with_pinocchio():
 
 
 def test_mujoco_compiles_urdf():
-    mujoco = pytest.importorskip("mujoco")
+    require(mujoco is not None, "mujoco not installed (pip install -e '.[dev]')")
     model = mujoco.MjModel.from_xml_path(str(ROOT / "urdf" / "rrr_paper.urdf"))
     assert model.njnt == 9
     assert model.body_mass.sum() == pytest.approx(3 * (0.468 + 0.312) + 0.234, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ['a"b', "a--b", "a<b", "a b", "a&b", "", "x" * 65, "é"])
+def test_names_that_would_break_the_urdf_are_rejected(name):
+    with pytest.raises(ValueError, match=r"params.name must be 1 to 64 characters from "):
+        RobotParams(name=name)
+
+
+@pytest.mark.parametrize("name", ["paper+20%", "proto_2.b-c", "A9"])
+def test_allowed_names_give_a_loadable_urdf(name):
+    robot = Robot(RobotParams(name=name))
+    assert robot.model.nq == 9 and name in robot.urdf
+    assert yourdfpy.URDF.load(io.StringIO(robot.urdf)).validate()
+
+
+@pytest.mark.parametrize("axes", [("x",), ("y", "z"), ("x", "z")])
+def test_constraint_models_refuse_closures_they_cannot_express(axes):
+    robot = Robot.from_profile("paper")
+    closures = list(robot.closures.closures)
+    closures[0] = LoopClosure(closures[0].name, closures[0].frame1, closures[0].frame2, axes)
+    system = object.__new__(type(robot.closures))
+    system.__dict__.update(robot.closures.__dict__, closures=tuple(closures))
+    with pytest.raises(ValueError, match=r"closure 'closure_1' on axes .* handles"):
+        system.rigid_constraint_models()

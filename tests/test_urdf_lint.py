@@ -3,6 +3,7 @@
 import re
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import require
@@ -185,3 +186,36 @@ def test_cli_exit_status_and_report(tmp_path, capsys):
 def test_finding_reads_as_one_line():
     finding = Finding("mass", "link 'x'", "mass 0 kg: must be positive")
     assert str(finding) == "[mass] link 'x': mass 0 kg: must be positive"
+
+
+def _tilt_and_back(angle: float) -> str:
+    """Two fixed joints that tilt by `angle` [rad] about x and back, then a revolute about z."""
+    fixed = ('<joint name="{0}" type="fixed"><parent link="{1}"/><child link="{2}"/>'
+             '<origin xyz="0 0 0" rpy="{3!r} 0 0"/></joint>')
+    return ('<robot name="tilt">'
+            '<link name="base"/><link name="a"/><link name="b"/><link name="c"/>'
+            + fixed.format("tilt", "base", "a", angle) + fixed.format("back", "a", "b", -angle)
+            + '<joint name="spin" type="revolute"><parent link="b"/><child link="c"/>'
+            '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+            "</robot>")
+
+
+def test_an_axis_tilted_and_tilted_back_is_normal():
+    """Rounding leaves |sin| ~1e-16, which sqrt(1 - cos^2) would inflate to ~1e-8."""
+    for angle in np.linspace(0.1, 3.0, 30):
+        assert check_urdf(_tilt_and_back(float(angle))) == [], angle
+    # a real tilt is still found, printed without negative zeros
+    (finding,) = check_urdf(_tilt_and_back(0.3).replace('rpy="-0.3 0 0"', 'rpy="0 0 0"'))
+    assert finding.code == "axis" and "-0.0" not in finding.message
+
+
+@pytest.mark.parametrize(("joint", "old", "new"), [
+    ("theta_1", 'xyz="0.0 0.0 0.0"', 'xyz="nan 0.0 0.0"'),
+    ("beta_2", 'xyz="0.25 0.0 0.0"', 'xyz="0.25 inf 0.0"'),
+    ("theta_3", 'upper="6.283185307179586"', 'upper="nan"'),
+    ("theta_3", 'effort="100"', 'effort="lots"'),
+    ("platform_x", 'rpy="0 0 0"', 'rpy="0 nan 0"'),
+])
+def test_non_finite_origin_or_limit_is_a_bad_number(joint, old, new):
+    findings = check_urdf(_in_joint(CLEAN, joint, old, new))
+    assert [(f.code, f.element) for f in findings] == [("bad-number", f"joint {joint!r}")]

@@ -9,11 +9,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require
 
 import rrr_pin
 from rrr_pin.playback import Playback
 
-pytestmark = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+
+@pytest.fixture(autouse=True)
+def linux_proc():
+    require(Path("/proc/self/task").exists(), "needs Linux /proc")
+
 URL_LINE = re.compile(r"^http://127\.0\.0\.1:(\d+)/static/$")
 
 
@@ -128,14 +133,24 @@ def test_controller_run_is_simulated_after_the_url_is_shown(tmp_path):
     assert not port_listens(int(match.group(1)))
 
 
-def test_bad_speed_is_refused_and_the_server_still_stops(tmp_path):
-    process, match = start_view("--speed", "-2")
+@pytest.mark.parametrize(("flags", "message"), [
+    (("--speed", "-2"), "speed: expected a number > 0, got -2"),
+    (("--speed", "nan"), "speed: expected"),
+    (("--duration", "-1"), "duration: expected a number >= 0, got -1"),
+])
+def test_bad_speed_or_duration_is_refused_before_a_server_starts(flags, message):
+    process = subprocess.Popen([sys.executable, "-m", "rrr_pin.cli", "view", *flags],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        servers = children_of(process.pid)
-        _, err = process.communicate(timeout=30)
+        children = set()
+        while process.poll() is None:  # watch for a server child until the CLI exits
+            try:
+                children |= children_of(process.pid)
+            except FileNotFoundError:
+                break
+            time.sleep(0.01)
+        out, err = process.communicate(timeout=30)
     finally:
         process.kill()
-    assert process.returncode == 2
-    assert "speed: expected a number > 0, got -2" in err
-    assert not any(alive(pid) for pid in servers)  # (may exit before its children are read)
-    assert not port_listens(int(match.group(1)))
+    assert process.returncode == 2 and message in err
+    assert out == "" and children == set()  # no URL: no server was ever started

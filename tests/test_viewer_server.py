@@ -11,10 +11,14 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import require
 
 from rrr_pin.meshcat_server import LOOPBACK, MeshcatServer, ViewerServerError
 
-pytestmark = pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
+
+@pytest.fixture(autouse=True)
+def linux_proc():
+    require(Path("/proc/net/tcp").exists(), "needs Linux /proc")
 
 
 def listening_addresses(pid: int) -> set[tuple[str, int]]:
@@ -172,6 +176,20 @@ def test_failed_start_reports_the_log(tmp_path):
         expected = "(?s)exited with code 1 .*Address already in use"
         with pytest.raises(ViewerServerError, match=expected):
             MeshcatServer(port=port, log_path=tmp_path / "failed.log")
+
+
+def test_failed_start_with_a_temporary_log_leaves_no_directory(tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    with socket.socket() as taken:
+        taken.bind((LOOPBACK, 0))
+        taken.listen()
+        with pytest.raises(ViewerServerError, match="(?s)exited with code 1 .*Address already "
+                           "in use") as info:
+            MeshcatServer(port=taken.getsockname()[1])
+    assert info.value.log_path is None
+    assert list(tmp_path.glob("rrr_pin_meshcat_*")) == []
 
 
 @pytest.mark.parametrize("port", [0, 70000, "7000", 1.5])

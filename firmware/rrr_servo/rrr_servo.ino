@@ -41,6 +41,9 @@ volatile uint32_t output_q8[CHANNEL_COUNT];
 volatile uint32_t step_q8[CHANNEL_COUNT];  // largest change of the output per frame
 volatile uint16_t width_ticks[CHANNEL_COUNT];
 volatile uint8_t attached_mask = 0;
+// Set by the first T after reset and kept through D: a detached output still remembers
+// where it was, so the next T is rate-limited from there rather than jumping.
+bool position_known = false;
 volatile uint8_t slot = CHANNEL_COUNT;  // 0..2: pulse of that channel running, 3: frame gap
 volatile uint8_t next_high_bits = 0;    // PORTB servo bits to set at the next compare match
 volatile uint16_t frame_start_ticks = 0;
@@ -238,12 +241,13 @@ static bool command_target(uint16_t seq, char *args[], uint8_t argc) {
   cli();
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) {
     target_q8[i] = (uint32_t)us[i] << 8;
-    if (!(attached_mask & _BV(i))) {  // position unknown: the first target is taken at once
+    if (!position_known) {  // position unknown: the first target after reset is taken at once
       output_q8[i] = target_q8[i];
       width_ticks[i] = us[i] * TICKS_PER_US;
     }
   }
   attached_mask = _BV(CHANNEL_COUNT) - 1;
+  position_known = true;
   sei();
   reply_ok(seq, 'T');
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) {
@@ -294,6 +298,8 @@ static bool command_no_values(uint16_t seq, char command, uint8_t argc) {
     sei();
   } else if (command == 'D') {
     cli();
+    // hold the targets where the pulses stop, so a later T resumes from the outputs
+    for (uint8_t i = 0; i < CHANNEL_COUNT; i++) target_q8[i] = output_q8[i];
     attached_mask = 0;
     sei();
   }

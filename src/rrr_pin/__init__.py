@@ -8,6 +8,7 @@ array([ 0.2379,  1.7597, -2.4789])
 
 from .errors import (
     ForwardKinematicsError,
+    GainOverflow,
     InvalidInput,
     RrrPinError,
     SingularConfiguration,
@@ -18,6 +19,7 @@ from .robot import Robot
 
 __all__ = [
     "ForwardKinematicsError",
+    "GainOverflow",
     "InvalidInput",
     "LinkParams",
     "PlatformParams",

@@ -326,8 +326,25 @@ def add_arguments(parser) -> None:
     parser.add_argument("--reproduce", action="store_true",
                         help="also time `rrr-pin reproduce` (the full study, tens of seconds)")
     parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    parser.add_argument("--sweep", action="store_true",
+                        help="also the sweep rows of benchmarks/bench_sweep.py (1 vs 2 Dask "
+                        "workers, client memory of 10,000 rollouts; minutes)")
     parser.add_argument("--warm-up", action="store_true",
                         help="only compile/load the numba kernels (CI runs it before pytest)")
+
+
+def sweep_benchmark():
+    """Return the benchmarks/bench_sweep.py module of this source checkout."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_sweep.py"
+    if not path.exists():
+        raise RrrPinError(f"--sweep needs a source checkout: {path} does not exist")
+    spec = importlib.util.spec_from_file_location("bench_sweep", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def run_cli(args) -> int:
@@ -337,6 +354,8 @@ def run_cli(args) -> int:
         return 0
     rows = run(rounds=5 if args.quick else 15, studies=not args.no_studies,
                reproduce=args.reproduce)
+    if getattr(args, "sweep", False):
+        rows += [Row(**r) for r in sweep_benchmark().rows(args.quick)]
     print(format_table(rows))
     if args.json:
         with open(args.json, "w") as f:

@@ -122,8 +122,12 @@ def _view(args) -> int:
     import time
     import webbrowser
 
-    from .viewer import Viewer
+    from .viewer import Viewer, _positive
 
+    # refused before a server is started (and before a simulation is run)
+    _positive("speed", args.speed)
+    if args.duration is not None:
+        _positive("duration", args.duration, allow_zero=True)
     robot = _robot(args)
     # a simulation takes a while: the page can be opened meanwhile
     motion = None if args.controller else _view_motion(args, robot)
@@ -211,20 +215,29 @@ def _simulate(args) -> int:
                         trajectory=args.trajectory, disturbance=args.disturbance,
                         seed=args.seed, model_error=args.model_error,
                         initial_error=args.initial_error, duration=args.duration,
-                        control_rate=args.rate, gains=gains)
+                        control_rate=args.rate, substeps=args.substeps,
+                        torque_limit=args.torque_limit, gains=gains)
+    model_params = None
+    if args.params:
+        from .params import RobotParams
+
+        model_params = RobotParams.load(args.params)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"simulating {scenario.label} with {args.controller.upper()} on profile "
-          f"{args.profile!r} ...")
+    where = f"params {args.params!r}" if args.params else f"profile {args.profile!r}"
+    print(f"simulating {scenario.label} with {args.controller.upper()} on {where} ...")
     try:
-        result, metric = run(scenario, progress=_progress_printer())
+        result, metric = run(scenario, progress=_progress_printer(), model_params=model_params)
     except UnreachablePose as exc:
-        if args.trajectory == "line" and args.profile != "prototype":
+        if not args.params and args.trajectory == "line" and args.profile != "prototype":
             exc.args = (f"{exc} (the line P1 -> P2 lies in the prototype's workspace: use "
                         "--profile prototype)",)
+        if not args.params and args.trajectory == "circle" and args.profile != "paper":
+            exc.args = (f"{exc} (the paper's circle lies in the paper profile's workspace: "
+                        "use --profile paper)",)
         raise
     result.save(out / "result.npz")
-    (out / "metrics.json").write_text(json.dumps(metric, indent=2) + "\n")
+    (out / "metrics.json").write_text(json.dumps(metric, indent=2, allow_nan=False) + "\n")
     for quantity, make in plots.FIGURES.items():
         plots.save(make({args.controller: result}, f"{scenario.label}: {quantity}"),
                    out / f"{quantity}.png")
@@ -251,7 +264,7 @@ def _add_simulate(sub) -> None:
     from .simulate import DISTURBANCES
 
     parser = sub.add_parser("simulate", help="one closed-loop run: metrics.json and figures")
-    parser.add_argument("--profile", choices=("paper", "prototype"), default="paper")
+    _add_profile(parser)
     parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="nn")
     parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle")
     parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="none")
@@ -264,6 +277,10 @@ def _add_simulate(sub) -> None:
                         help="simulated time [s] (default: the trajectory's)")
     parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
                         help="control rate [Hz]")
+    parser.add_argument("--substeps", type=int, default=1, metavar="N",
+                        help="RK4 steps per control period (default 1)")
+    parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
+                        help="stop the run when |tau| exceeds this [N m] (default: no limit)")
     parser.add_argument("--out", default="out", metavar="DIR", help="output folder")
     parser.set_defaults(handler=_simulate)
 
@@ -340,6 +357,12 @@ def _servo(args) -> int:
         raise ValueError("--port PORT is needed (e.g. /dev/ttyACM0), or --dry-run")
     if not 0 <= args.watchdog <= 60000:
         raise ValueError(f"--watchdog must be 0 (off) to 60000 ms, got {args.watchdog}")
+    for flag, value in (("--settle", args.settle), ("--boot-wait", args.boot_wait)):
+        if not (np.isfinite(value) and value >= 0):  # before the port is opened
+            raise ValueError(f"{flag} must be a finite number of seconds >= 0, got {value:g}")
+    if not (np.isfinite(args.timeout) and args.timeout > 0):
+        raise ValueError(f"--timeout must be a finite number of seconds > 0, "
+                         f"got {args.timeout:g}")
     robot = _robot(args)
     calibration = Calibration.load(args.calibration or DEFAULT_CALIBRATION)
     if calibration.profile != robot.params.name:

@@ -129,7 +129,9 @@ class ClosureSystem:
         return np.linalg.solve(jac_d, rhs) if jac_d.size else np.zeros((0,) + rhs.shape[1:])
 
     def projection(self, q: np.ndarray) -> np.ndarray:
-        """Return W (nv, n_independent) with q-dot = W q-dot_independent."""
+        """Return W (nv, n_independent) with q-dot = W q-dot_independent at an assembled q
+        (Pinocchio order, [rad] or [m]); W is unit-free between like coordinates ([m/rad]
+        or [rad/m] between a prismatic and a revolute one)."""
         return self._projection_from(self.jacobian(q))
 
     def _projection_from(self, jac: np.ndarray) -> np.ndarray:
@@ -139,7 +141,9 @@ class ClosureSystem:
         return W
 
     def projection_and_drift(self, q: np.ndarray, v_independent: np.ndarray):
-        """Return (W, q-dot, W-dot q-dot_independent) at an assembled q."""
+        """Return (W (nv, n_independent), q-dot (nv,), W-dot q-dot_independent (nv,)) at an
+        assembled q for the independent rates `v_independent` [rad/s or m/s]; q-dot in
+        [rad/s or m/s], the drift in [rad/s^2 or m/s^2]."""
         jac = self.jacobian(q)
         jac_d = jac[:, self.dependent]
         W = self._projection_from(jac)
@@ -149,7 +153,8 @@ class ClosureSystem:
         return W, v, drift
 
     def projection_derivative(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Return dW/dt (nv, n_independent) along the consistent velocity v."""
+        """Return dW/dt (nv, n_independent) [1/s, times W's units] along the consistent
+        velocity v (nv,) [rad/s or m/s]."""
         W = self.projection(q)
         jac_dot = self.jacobian_time_variation(q, v)
         jac_d = self.jacobian(q)[:, self.dependent]
@@ -176,9 +181,20 @@ class ClosureSystem:
 
     def rigid_constraint_models(self) -> list:
         """Return Pinocchio `RigidConstraintModel`s (CONTACT_3D, LOCAL) of the same closures,
-        for `pin.constraintDynamics` (an independent check of the reduced dynamics)."""
+        for `pin.constraintDynamics` (an independent check of the reduced dynamics).
+
+        Raises:
+            ValueError: a closure on axes other than ("x", "y") (planar: the z rows hold
+                by construction) or ("x", "y", "z").
+        """
         models = pin.StdVec_RigidConstraintModel()
         for (a, b, _), c in zip(self.frame_pairs, self.closures, strict=True):
+            # a planar closure (x, y) in a tree that moves in the plane is the 3D contact:
+            # the z rows hold by construction; other subsets have no Pinocchio counterpart
+            if tuple(c.axes) not in (("x", "y"), ("x", "y", "z")):
+                raise ValueError(f"closure {c.name!r} on axes {tuple(c.axes)}: "
+                                 f"rigid_constraint_models handles ('x', 'y') and "
+                                 f"('x', 'y', 'z') only (CONTACT_3D)")
             fa, fb = self.model.frames[a], self.model.frames[b]
             cm = pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_3D,

@@ -29,8 +29,10 @@ def _symmetric_crba(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarr
 class ReducedDynamics:
     """Dynamics of `closures.model` restricted to the closure manifold.
 
-    All methods take an assembled configuration q (Phi(q) = 0, Pinocchio order) and the
-    independent velocities v_a; they return arrays over the independent coordinates.
+    All methods take an assembled configuration q (Phi(q) = 0, Pinocchio order; [rad] for
+    revolute, [m] for prismatic joints) and the independent velocities v_a [rad/s]; they
+    return arrays over the independent coordinates, in [kg m^2] (M_hat), [N m] (h_hat,
+    N_hat, torques), [N m s] (C_hat) and [rad/s^2] (accelerations) for revolute ones.
     """
 
     def __init__(self, closures: ClosureSystem):
@@ -38,33 +40,31 @@ class ReducedDynamics:
         self.model = closures.model
         self.data = self.model.createData()
 
-    def full_velocity(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
-        """Return q-dot = W v_a (nv,)."""
-        return self.closures.projection(q) @ v_a
-
     def terms(self, q: np.ndarray, v_a: np.ndarray):
-        """Return (M_hat, h_hat, W, W_dot_v_a) at (q, v_a)."""
+        """Return (M_hat (n, n) [kg m^2], h_hat (n,) [N m], W (nv, n), W-dot v_a (nv,)
+        [rad/s^2 or m/s^2]) at (q, v_a)."""
         W, v, drift = self.closures.projection_and_drift(q, v_a)
         M = _symmetric_crba(self.model, self.data, q)
         nle = pin.nonLinearEffects(self.model, self.data, q, v)
         return W.T @ M @ W, W.T @ (M @ drift + nle), W, drift
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Return M_hat = W^T M W."""
+        """Return M_hat = W^T M W (n, n) [kg m^2]."""
         W = self.closures.projection(q)
         return W.T @ _symmetric_crba(self.model, self.data, q) @ W
 
     def bias(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
-        """Return h_hat = C_hat v_a + N_hat."""
+        """Return h_hat = C_hat v_a + N_hat (n,) [N m]."""
         return self.terms(q, v_a)[1]
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        """Return N_hat = W^T g(q), the gravity torque."""
+        """Return N_hat = W^T g(q) (n,) [N m], the gravity torque."""
         W = self.closures.projection(q)
         return W.T @ pin.computeGeneralizedGravity(self.model, self.data, q)
 
     def coriolis_matrix(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
-        """Return C_hat = W^T M W-dot + W^T C W, with C_hat v_a + N_hat = h_hat."""
+        """Return C_hat = W^T M W-dot + W^T C W (n, n) [N m s], with C_hat v_a + N_hat =
+        h_hat."""
         W = self.closures.projection(q)
         v = W @ v_a
         W_dot = self.closures.projection_derivative(q, v)
@@ -73,11 +73,11 @@ class ReducedDynamics:
         return W.T @ M @ W_dot + W.T @ C @ W
 
     def forward(self, q: np.ndarray, v_a: np.ndarray, tau_a: np.ndarray) -> np.ndarray:
-        """Return v_a-dot = M_hat^-1 (tau_a - h_hat)."""
+        """Return v_a-dot = M_hat^-1 (tau_a - h_hat) (n,) [rad/s^2] for torques tau_a [N m]."""
         M_hat, h_hat, _, _ = self.terms(q, v_a)
         return np.linalg.solve(M_hat, tau_a - h_hat)
 
     def inverse(self, q: np.ndarray, v_a: np.ndarray, a_a: np.ndarray) -> np.ndarray:
-        """Return tau_a = M_hat a_a + h_hat."""
+        """Return tau_a = M_hat a_a + h_hat (n,) [N m] for accelerations a_a [rad/s^2]."""
         M_hat, h_hat, _, _ = self.terms(q, v_a)
         return M_hat @ a_a + h_hat

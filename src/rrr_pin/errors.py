@@ -30,7 +30,7 @@ class UnreachablePose(RrrPinError, ValueError):
         pose: the requested pose (x [m], y [m], phi [rad]).
         limb: limb index, 1-based as in the paper.
         distance: distance from the base joint A_i to the platform vertex B_i [m].
-        allowed: closed interval (|l1 - l2|, l1 + l2) of reachable distances [m].
+        allowed: closed interval [|l1 - l2|, l1 + l2] of reachable distances [m].
     """
 
     def __init__(self, pose, limb: int, distance: float, allowed: tuple[float, float], hint=""):
@@ -91,6 +91,26 @@ class ForwardKinematicsError(RrrPinError, RuntimeError):
             f"from guess {_short(self.guess)} after {iterations} iterations (residual "
             f"{self.residual:.3g}); the angles may admit no assembly, or give a pose hint "
             f"closer to the intended assembly mode"
+        )
+
+
+class GainOverflow(RrrPinError, RuntimeError):
+    """An adaptive controller's gain update overflowed (non-finite gains).
+
+    Attributes:
+        controller: the controller's name ("nn").
+        kp, kv: the gains before the update (3,) [1/s^2], [1/s].
+        e, de: the tracking error and its rate at the step (3,) [rad], [rad/s].
+    """
+
+    def __init__(self, controller: str, kp, kv, e, de):
+        self.controller = controller
+        self.kp, self.kv = np.array(kp, dtype=float), np.array(kv, dtype=float)
+        self.e, self.de = np.array(e, dtype=float), np.array(de, dtype=float)
+        super().__init__(
+            f"{controller} gain update overflowed from kp = {_short(self.kp)}, kv = "
+            f"{_short(self.kv)} with e = {_short(self.e)} rad, de = {_short(self.de)} rad/s: "
+            f"lower mu_p / mu_v or the tracking error"
         )
 
 

@@ -35,9 +35,10 @@ ForwardKinematicsError) carry exactly the reference's data and thresholds.
 
 Per call (py-spy on `Robot.terms`, warm start 1e-6 off): Pinocchio's nonLinearEffects 31 %
 and crba 23 %, `assemble_kernel` (dispatch, Newton, W, drift) 19 %, `project_kernel` 12 %,
-the three output allocations 6 %. `FastTerms.computed_torque` fuses the CTC law (9) into
-the second kernel, for `ComputedTorque.compute` (`assemble_law_kernel` the SMC and NN laws);
-`fast_loop` compiles a whole closed loop for any of the three (`closed_loop_kernel`).
+the three output allocations 6 %. `FastTerms.control_law` fuses a control law, CTC (9), SMC
+or NN, into the second kernel (`assemble_law_kernel`, then `torque_kernel`) for the
+controllers' `compute`; `fast_loop` compiles a whole closed loop for any of the three
+(`closed_loop_kernel`).
 """
 
 from __future__ import annotations
@@ -403,30 +404,9 @@ def project_kernel(work, M, nle, M_hat, h_hat, pose):
     return OK
 
 
-@njit(f"int64({', '.join([_VEC] * 9)})", cache=True)
-def assemble_ctc_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, kp, kv):
-    """`assemble_kernel`, then the commanded acceleration of the CTC law (9) into work:
-    a = ddq_d + kp (q_d - q_a) + kv (dq_d - dq_a) [rad/s^2]. BAD_INPUT for wrong sizes or
-    non-finite references or gains."""
-    for vec in (q_d, dq_d, ddq_d, kp, kv):
-        if vec.shape[0] != 3:
-            return BAD_INPUT
-        for k in range(3):
-            if not math.isfinite(vec[k]):
-                return BAD_INPUT
-    status = assemble_kernel(work, q_active, dq_active, pose_guess)
-    if status != OK:
-        return status
-    for k in range(3):
-        e = q_d[k] - q_active[k]
-        de = dq_d[k] - dq_active[k]
-        work[_W_ACC + k] = ddq_d[k] + kp[k] * e + kv[k] * de
-    return OK
-
-
 @njit(f"int64({_VEC}, float64[:, ::1], {_VEC}, {_VEC}, {_VEC})", cache=True)
 def torque_kernel(work, M, nle, tau, pose):
-    """Write tau = M_hat a + h_hat [N m] (a from `assemble_ctc_kernel`) and the pose;
+    """Write tau = M_hat a + h_hat [N m] (a from `assemble_law_kernel`) and the pose;
     BAD_INPUT when tau overflowed (the caller's numpy law then raises)."""
     m00, m01, m02, m11, m12, m22, h0, h1, h2 = _project(work, M, nle)
     a0, a1, a2 = work[_W_ACC], work[_W_ACC + 1], work[_W_ACC + 2]
@@ -615,9 +595,10 @@ def _law_accel(law, gains, kp, kv, e, de, ddq, j):
 
 @njit(f"int64({', '.join([_VEC] * 7)}, int64, {_VEC})", cache=True)
 def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, law, gains):
-    """`assemble_ctc_kernel` for any law `law` (LAW_*, gains as for `closed_loop_kernel`):
-    the commanded q'' [rad/s^2] into work, for `torque_kernel`. BAD_INPUT for wrong sizes,
-    an unknown law or non-finite references or gains."""
+    """`assemble_kernel`, then the commanded q'' [rad/s^2] of the law `law` (LAW_*, gains as
+    for `closed_loop_kernel`; CTC: ddq_d + kp (q_d - q_a) + kv (dq_d - dq_a)) into work, for
+    `torque_kernel`. BAD_INPUT for wrong sizes, an unknown law or non-finite references or
+    gains."""
     if law != LAW_CTC and law != LAW_SMC and law != LAW_NN:
         return BAD_INPUT
     size = 15 if law == LAW_SMC else (10 if law == LAW_NN else 6)

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .errors import InvalidInput
 from .fast import (
     _W_Q,
     _W_SIZE,
@@ -161,21 +162,20 @@ def closed_loop(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substep
 
 def simulate_compiled(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
                       torque_limit=None, dt_control=None):
-    """`closed_loop` shaped for `simulate.simulate`: (out, gain_log, step_time) or None.
+    """`closed_loop` shaped for `simulate.simulate`: (out, gain_log) or None.
 
     out maps "q_a", "dq_a", "tau", "pose" to (N, 3) arrays; gain_log maps "kp", "kv" to
-    (N, 3), the gains each tau was computed with; step_time (N,) [s] is the compiled
-    loop's wall time per control step, plant included (an upper bound of the controller's
-    share).
+    (N, 3), the gains each tau was computed with. The kernel does not time the steps one by
+    one; `simulate` re-times `controller.compute` at recorded states afterwards.
     """
-    import time
-
-    started = time.perf_counter()
+    disturbance = np.asarray(disturbance, dtype=float)
+    if disturbance.shape != (len(ref.time), 3) or not np.all(np.isfinite(disturbance)):
+        # the kernel reads one row per control instant with no bounds check
+        raise InvalidInput("disturbance", disturbance,
+                           f"finite torques of shape ({len(ref.time)}, 3) [N m]")
     logs = closed_loop(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,
                        torque_limit, dt_control)
     if logs is None:
         return None
-    n = len(ref.time)
-    step_time = np.full(n, (time.perf_counter() - started) / n)
     out = dict(zip(("q_a", "dq_a", "tau", "pose"), logs[:4], strict=True))
-    return out, {"kp": logs[4], "kv": logs[5]}, step_time
+    return out, {"kp": logs[4], "kv": logs[5]}

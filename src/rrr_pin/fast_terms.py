@@ -26,7 +26,6 @@ from .fast import (
     LAW_SMC,
     OK,
     _entry_point,
-    assemble_ctc_kernel,
     assemble_kernel,
     assemble_law_kernel,
     forward_kinematics_into,
@@ -37,17 +36,15 @@ from .fast import (
 
 
 class FastTerms:
-    """Compiled `terms`, `forward_kinematics`, `computed_torque` (the CTC law (9) for
-    `ComputedTorque.compute`) and `control_law` (any `fast.LAW_*`, for the SMC and NN
-    `compute`) of one `Robot`, built on its first call.
+    """Compiled `terms`, `forward_kinematics` and `control_law` (any `fast.LAW_*`: CTC (9),
+    SMC, NN, for the controllers' `compute`) of one `Robot`, built on its first call.
 
     Each holds its own Pinocchio data and work vector (not thread-safe, like `Robot.data`).
     On any kernel status but OK they return the robot's reference result, which raises the
     reference error (InvalidInput, ForwardKinematicsError, SingularConfiguration) or, near a
     parallel singularity but within `fast.SINGULARITY_MARGIN`, is the reference value
-    (`computed_torque` and `control_law` return None instead, for the caller's validating
-    numpy law). Pickles as
-    None (the robot rebuilds it on first use).
+    (`control_law` returns None instead, for the caller's validating
+    numpy law). A FastTerms pickles as None: the robot rebuilds it on first use.
 
     Args:
         robot: a `Robot` (its model must have the joint order of `urdf.urdf_string`) with
@@ -56,7 +53,7 @@ class FastTerms:
 
     def __init__(self, robot):
         self.robot = robot
-        self.terms, self.computed_torque, self.control_law = _terms_function(robot)
+        self.terms, self.control_law = _terms_function(robot)
         self.forward_kinematics = _forward_kinematics_function(robot, self.terms.work)
         self.tree_ok = None  # set by fast_loop: closed-form tree == Pinocchio's
 
@@ -85,17 +82,16 @@ def _forward_kinematics_function(robot, work):
 
 
 def _terms_function(robot):
-    """Return the functions (terms, computed_torque, control_law) sharing one work vector:
+    """Return the functions (terms, control_law) sharing one work vector:
 
     - `terms(q_active, dq_active, pose=None) -> (M_hat, h_hat, pose_assembled)`, fresh
       arrays: M_hat (3, 3) [kg m^2], h_hat (3,) [N m], pose (3,) [m, m, rad];
-    - `computed_torque(q_active, dq_active, pose, q_d, dq_d, ddq_d, kp, kv) -> (tau [N m],
-      pose_assembled)`, paper eq. (9) from the same M_hat and h_hat, or None when an input
-      is not a finite float64 3-vector, the state is singular or unassembled, or the torque
-      overflowed: the caller's validating numpy law then raises the right error;
-    - `control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d)`: the same for
-      the law named `law` ("ctc", "smc" or "nn", i.e. `fast.LAW_*`) with its gains vector
-      (layout of `fast.LAW_CTC`).
+    - `control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d) -> (tau [N m],
+      pose_assembled)`: the torque of the law named `law` ("ctc": paper eq. (9), "smc" or
+      "nn", i.e. `fast.LAW_*`) with its gains vector (layout of `fast.LAW_CTC`) from the
+      same M_hat and h_hat, or None when an input is not a finite float64 3-vector, the
+      state is singular or unassembled, or the torque overflowed: the caller's validating
+      numpy law then raises the right error.
     """
     expected = (_IDX_POSE, _IDX_ACTIVE, _IDX_PASSIVE)
     found = tuple(
@@ -137,23 +133,7 @@ def _terms_function(robot):
             )
         return M_hat, h_hat, pose_assembled
 
-    assemble_ctc = assemble_ctc_kernel  # the dispatcher: it type-checks the caller's arrays
     torque = _entry_point(torque_kernel)
-
-    def computed_torque(q_active, dq_active, pose, q_d, dq_d, ddq_d, kp, kv):
-        try:
-            status = assemble_ctc(work, q_active, dq_active,
-                                  nominal_pose if pose is None else pose, q_d, dq_d, ddq_d, kp, kv)
-        except (TypeError, ValueError):
-            return None
-        if status != OK:
-            return None
-        M = crba(model, data, q)
-        nle = nle_of(model, data, q, v)
-        tau, pose_assembled = empty(3), empty(3)
-        if torque(work, M, nle, tau, pose_assembled) != OK:
-            return None
-        return tau, pose_assembled
 
     assemble_law = assemble_law_kernel  # the dispatcher: it type-checks the caller's arrays
     codes = {"ctc": LAW_CTC, "smc": LAW_SMC, "nn": LAW_NN}
@@ -175,4 +155,4 @@ def _terms_function(robot):
         return tau, pose_assembled
 
     terms.work = work
-    return terms, computed_torque, control_law
+    return terms, control_law

@@ -42,11 +42,6 @@ _REACH_SLACK = 1e-12
 _VERTEX_DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in PLATFORM_VERTEX_ANGLES])
 
 
-def base_joints(params: RobotParams) -> np.ndarray:
-    """Return the base joints A_i in the world frame, shape (3, 2) [m]."""
-    return params.base_joints
-
-
 def platform_vertices(params: RobotParams, pose) -> np.ndarray:
     """Return the platform vertices B_i in the world frame, shape (3, 2) [m]."""
     return platform_vertices_batch(params, as_vector("pose", pose, 3)[None])[0]
@@ -92,7 +87,7 @@ def inverse_kinematics_batch(params: RobotParams, poses: np.ndarray) -> np.ndarr
     lo, hi = params.reach
     d = platform_vertices_batch(params, poses) - params.base_joints
     rho = np.hypot(d[..., 0], d[..., 1])
-    bad = (rho < lo - _REACH_SLACK) | (rho > hi + _REACH_SLACK) | (rho == 0.0)
+    bad = ~((rho >= lo - _REACH_SLACK) & (rho <= hi + _REACH_SLACK) & (rho > 0.0))  # NaN: bad
     if np.any(bad):
         n, i = np.argwhere(bad)[0]
         raise UnreachablePose(poses[n], i + 1, rho[n, i], (lo, hi))
@@ -126,8 +121,8 @@ def forward_kinematics(params: RobotParams, q_active, guess=None) -> np.ndarray:
         SingularConfiguration: the Newton matrix is singular (a parallel singularity).
     """
     theta = as_vector("q_active", q_active, 3)
-    pose = params.nominal_pose if guess is None else as_vector("guess", guess, 3)
-    pose = pose.copy()
+    start = params.nominal_pose if guess is None else as_vector("guess", guess, 3)
+    pose = np.array(start, dtype=float)
     elbow = elbows(params, theta)
     l2 = params.distal.length
     max_step = 0.1 * l2
@@ -154,9 +149,7 @@ def forward_kinematics(params: RobotParams, q_active, guess=None) -> np.ndarray:
         if size > max_step:
             step *= max_step / size
         pose += step
-    raise ForwardKinematicsError(
-        theta, pose if guess is None else guess, FK_MAX_ITERATIONS, residual
-    )
+    raise ForwardKinematicsError(theta, start, FK_MAX_ITERATIONS, residual)
 
 
 def velocity_jacobians(params: RobotParams, q_active, pose) -> tuple[np.ndarray, np.ndarray]:

@@ -65,7 +65,7 @@ class MeshcatServer:
             "0.0.0.0" to serve the network on purpose. The zmq socket always binds 127.0.0.1.
         port: web port; None picks the first free port from 7000 up.
         log_path: file that receives the server's stdout and stderr; None uses a temporary
-            file removed by `stop()`.
+            file removed by `stop()` (or by a failed start, whose error quotes its tail).
         startup_timeout: how long to wait for the server to report its URLs [s].
 
     Attributes:
@@ -106,8 +106,11 @@ class MeshcatServer:
         atexit.register(self.stop)
         try:
             self.zmq_url, self.web_url = self._wait_for_urls(startup_timeout)
-        except BaseException:
-            self.stop(keep_log=True)
+        except BaseException as exc:
+            # the error's message holds the log's tail already: a temporary log can go
+            if isinstance(exc, ViewerServerError) and self._temp_dir is not None:
+                exc.log_path = None
+            self.stop()
             raise
 
     def _wait_for_urls(self, timeout: float) -> tuple[str, str]:

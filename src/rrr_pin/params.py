@@ -13,12 +13,16 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from numbers import Real
 from pathlib import Path
 
 import numpy as np
+
+_NAME = re.compile(r"[A-Za-z0-9_.+%-]+")
+"""Characters allowed in `RobotParams.name`."""
 
 
 def _check_positive(owner: str, name: str, value: float, upper: float = math.inf) -> None:
@@ -99,8 +103,12 @@ class RobotParams:
 
     def __post_init__(self):
         name = self.name
-        if not (isinstance(name, str) and name.isprintable() and 0 < len(name) <= 64):
-            raise ValueError(f"params.name must be a printable string of 1 to 64 characters; "
+        # the name goes into the URDF (an XML comment and attributes): keep it to characters
+        # that need no escaping there, and no "--", which would end the comment
+        if not (isinstance(name, str) and 0 < len(name) <= 64 and _NAME.fullmatch(name)
+                and "--" not in name):
+            raise ValueError(f"params.name must be 1 to 64 characters from [A-Za-z0-9_.+%-] "
+                             f"(letters, digits, '_', '.', '+', '%', '-'), without '--'; "
                              f"got {self.name!r}")
         _check_positive("params", "base_side", self.base_side)
         for name, kind in (

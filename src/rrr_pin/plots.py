@@ -14,10 +14,8 @@ _STYLES = {"ctc": ("C0", "-"), "smc": ("C1", "--"), "nn": ("C2", "-.")}
 
 
 def _pyplot():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        matplotlib.use("Agg")
+    # no backend forced: matplotlib falls back to a headless one (Agg) by itself when there
+    # is no display, and a user's choice (MPLBACKEND, an interactive session) is kept
     import matplotlib.pyplot as plt
 
     return plt

@@ -16,7 +16,7 @@ import pinocchio as pin
 from . import kinematics
 from .closure import ClosureSystem
 from .dynamics import ReducedDynamics
-from .errors import InvalidInput, SingularConfiguration, as_vector
+from .errors import InvalidInput, RrrPinError, SingularConfiguration, as_vector
 from .params import RobotParams, profile
 from .urdf import read_closures, urdf_string
 
@@ -87,19 +87,27 @@ class Robot:
         if self._fast is None:
             try:
                 from .fast_terms import FastTerms
-            except ImportError:  # numba missing: keep the reference path
+
+                self._fast = FastTerms(self)
+            except (ImportError, RrrPinError):
+                # numba missing, or a model the kernels do not fit (another joint order):
+                # keep the reference path
                 self._fast = SimpleNamespace(
                     terms=partial(self.terms, reference=True),
                     forward_kinematics=partial(self.forward_kinematics, reference=True),
                 )
-            else:
-                self._fast = FastTerms(self)
         return self._fast
 
-    def configuration(self, q_active, pose=None) -> np.ndarray:
-        """Return the assembled Pinocchio configuration q (9,) for `q_active` [rad]."""
+    def configuration(self, q_active, pose=None, reference=False) -> np.ndarray:
+        """Return the assembled Pinocchio configuration q (9,) [rad, m] for `q_active` [rad].
+
+        Args:
+            q_active: actuated angles theta (3,) [rad].
+            pose: assembly-mode hint and FK warm start (x, y, phi) [m, m, rad].
+            reference: True runs the numpy forward kinematics (no compiled code).
+        """
         q_active = as_vector("q_active", q_active, 3)
-        pose = self.forward_kinematics(q_active, pose)
+        pose = self.forward_kinematics(q_active, pose, reference=reference)
         q = np.zeros(self.model.nq)
         q[self.idx_active] = q_active
         q[self.idx_passive] = kinematics.passive_angles(self.params, q_active, pose)
@@ -107,7 +115,7 @@ class Robot:
         return q
 
     def pose_of(self, q: np.ndarray) -> np.ndarray:
-        """Return the pose (x, y, phi) stored in a full configuration q."""
+        """Return the pose (x, y, phi) [m, m, rad] stored in a full configuration q (9,)."""
         return np.array(q)[self.idx_pose]
 
     def singularity(self, q_active, pose=None) -> kinematics.SingularityMeasure:
@@ -116,9 +124,14 @@ class Robot:
         return kinematics.singularity_measure(self.params, q_active, pose)
 
     def velocity(self, q_active, dq_active, pose=None) -> np.ndarray:
-        """Return the full joint velocity q-dot = W dq_active (9,)."""
-        q = self.configuration(q_active, pose)
-        return self.closures.projection(q) @ as_vector("dq_active", dq_active, 3)
+        """Return the full joint velocity q-dot = W dq_active (9,) [rad/s, m/s] for the
+        actuated rates `dq_active` [rad/s] at `q_active` [rad].
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity (W is unbounded).
+        """
+        q, dq_active = self._state(q_active, dq_active, pose)
+        return self.closures.projection(q) @ dq_active
 
     def pose_velocity(self, q_active, dq_active, pose=None) -> np.ndarray:
         """Return the platform velocity (x-dot, y-dot, phi-dot) [m/s, m/s, rad/s]."""
@@ -156,9 +169,12 @@ class Robot:
         return q_active, dq_active, ddq_active
 
     # dynamics ---------------------------------------------------------------------------
-    def _state(self, q_active, dq_active, pose):
-        q = self.configuration(q_active, pose)
-        return q, as_vector("dq_active", dq_active, 3)
+    def _state(self, q_active, dq_active, pose, reference=False):
+        """The assembled q (9,) and dq_active (3,), checked against a parallel singularity."""
+        q = self.configuration(q_active, pose, reference=reference)
+        dq_active = as_vector("dq_active", dq_active, 3)
+        self._check_parallel(q[self.idx_active], q)
+        return q, dq_active
 
     def _check_parallel(self, q_active, q):
         measure = kinematics.singularity_measure(self.params, q_active, self.pose_of(q))
@@ -177,10 +193,8 @@ class Robot:
         """
         if not reference:
             # the fast path raises InvalidInput itself when h_hat overflows (huge rates)
-            return (self._fast or self._fast_path()).terms(q_active, dq_active, pose)
-        pose = kinematics.forward_kinematics(self.params, q_active, pose)  # the numpy Newton
-        q, dq_active = self._state(q_active, dq_active, pose)
-        self._check_parallel(q[self.idx_active], q)
+            return self._fast_path().terms(q_active, dq_active, pose)
+        q, dq_active = self._state(q_active, dq_active, pose, reference=True)
         M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
         return M_hat, h_hat, self.pose_of(q)
 
@@ -193,13 +207,21 @@ class Robot:
         return self.terms(q_active, dq_active, pose)[1]
 
     def coriolis_matrix(self, q_active, dq_active, pose=None) -> np.ndarray:
-        """Return C_hat (3, 3) [N m s], with M_hat-dot - 2 C_hat skew-symmetric."""
+        """Return C_hat (3, 3) [N m s], with M_hat-dot - 2 C_hat skew-symmetric.
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity.
+        """
         q, dq_active = self._state(q_active, dq_active, pose)
         return self.dynamics.coriolis_matrix(q, dq_active)
 
     def gravity_torque(self, q_active, pose=None) -> np.ndarray:
-        """Return N_hat (3,) [N m]; zero in the default horizontal mounting."""
-        return self.dynamics.gravity(self.configuration(q_active, pose))
+        """Return N_hat (3,) [N m]; zero in the default horizontal mounting.
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity.
+        """
+        return self.dynamics.gravity(self._state(q_active, np.zeros(3), pose)[0])
 
     def forward_dynamics(self, q_active, dq_active, tau, pose=None) -> np.ndarray:
         """Return ddq_active (3,) [rad/s^2] under actuator torques `tau` [N m]."""

@@ -79,9 +79,20 @@ class Scenario:
         return asdict(self)
 
 
-def build(scenario: Scenario):
-    """Return (plant, controller, trajectory) of a scenario."""
-    model_params = profile(scenario.profile)
+def build(scenario: Scenario, model_params=None):
+    """Return (plant, controller, trajectory) of a scenario.
+
+    Args:
+        scenario: the case.
+        model_params: the controller model's `RobotParams` (e.g. from a file); default the
+            scenario's profile. The plant is the model with masses and inertias x
+            (1 + model_error).
+
+    Returns:
+        plant and model `Robot`s behind a `Controller`, and the pose trajectory
+        (poses [m, m, rad] over its duration [s]).
+    """
+    model_params = profile(scenario.profile) if model_params is None else model_params
     model = Robot(model_params)
     plant = model if scenario.model_error == 0 else Robot(
         model_params.with_inertia_error(scenario.model_error))
@@ -92,9 +103,14 @@ def build(scenario: Scenario):
     return plant, controller, TRAJECTORIES[scenario.trajectory]()
 
 
-def run(scenario: Scenario, progress=None):
-    """Simulate a scenario; return (SimulationResult, metrics dict)."""
-    plant, controller, trajectory = build(scenario)
+def run(scenario: Scenario, progress=None, model_params=None):
+    """Simulate a scenario; return (SimulationResult, metrics dict).
+
+    The result is sampled at the control instants (times [s], angles [rad], torques [N m],
+    poses [m, m, rad]); the metrics are `rrr_pin.metrics.metrics` (units in their keys).
+    `model_params` as for `build`; `progress` is called with the fraction done.
+    """
+    plant, controller, trajectory = build(scenario, model_params)
     result = simulate(
         plant, controller, trajectory, duration=scenario.duration,
         control_rate=scenario.control_rate, substeps=scenario.substeps,

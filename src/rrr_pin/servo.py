@@ -5,11 +5,12 @@ before the next is sent, so the UNO's 64-byte receive buffer never overflows. Re
 earlier commands (duplicates, late replies) are recognised and skipped; anything else, a
 timeout or a vanished port raises a `ServoError` that names the last acknowledged command.
 
-Example:
-    >>> from rrr_pin.servo import ServoLink                     # doctest: +SKIP
-    >>> with ServoLink.open("/dev/ttyACM0") as link:            # doctest: +SKIP
-    ...     link.set_rate((667, 667, 667))
-    ...     link.send_pulses((1500, 1500, 1500))
+Example (needs a board on the port, so it is not a doctest)::
+
+    from rrr_pin.servo import ServoLink
+    with ServoLink.open("/dev/ttyACM0") as link:
+        link.set_rate((667, 667, 667))
+        link.send_pulses((1500, 1500, 1500))
 """
 
 from __future__ import annotations
@@ -147,11 +148,13 @@ class ServoLink:
     def send_pulses(self, pulses_us) -> Reply:
         """Set the three targets [us]; return the ack (targets echoed, then present outputs)."""
         pulses = _integers("pulses_us", pulses_us)
-        reply = self.command("T", pulses)
-        if reply.values[:3] != pulses:
-            raise ServoProtocolError(reply.describe(), f"the board echoed other targets than "
-                                     f"{pulses}", self.last_ack)
-        return reply
+
+        def wrong_echo(reply):
+            if reply.values[:3] != pulses:
+                return f"the board echoed other targets than {pulses}"
+            return None
+
+        return self.command("T", pulses, check=wrong_echo)
 
     def set_rate(self, rates_us_per_s) -> Reply:
         """Set the rate limits [us/s] of the three outputs."""
@@ -195,8 +198,12 @@ class ServoLink:
             pass
 
     # the exchange ------------------------------------------------------------------------
-    def command(self, letter: str, values=()) -> Reply:
-        """Send one command and return its `Reply`; see the module docstring for errors."""
+    def command(self, letter: str, values=(), check=None) -> Reply:
+        """Send one command and return its `Reply`; see the module docstring for errors.
+
+        `check(reply)` may return a reason to refuse the reply (a ServoProtocolError); a
+        refused reply never becomes `last_ack`.
+        """
         self._seq = (self._seq + 1) % SEQ_MODULUS
         seq = self._seq
         line = format_command(letter, seq, values)
@@ -224,6 +231,9 @@ class ServoLink:
                 if message.command != letter:
                     raise ServoProtocolError(received, f"answers {message.command}, not "
                                              f"{letter}", self.last_ack)
+                reason = None if check is None else check(message)
+                if reason is not None:
+                    raise ServoProtocolError(received, reason, self.last_ack)
                 self.last_ack = message
                 return message
         finally:

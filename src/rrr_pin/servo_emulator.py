@@ -5,9 +5,10 @@ For fast tests and demos without a board or simavr: it answers like the firmware
 misbehave on purpose: stay silent while "booting", drop, duplicate or garble chosen replies,
 or vanish (close the pty) when a chosen command arrives. POSIX only (os.openpty).
 
-Example:
-    >>> with ServoEmulator(drop={3}) as board:           # doctest: +SKIP
-    ...     link = ServoLink.open(board.port, boot_wait=0)
+Example (opens a pseudo-terminal, so it is not a doctest)::
+
+    with ServoEmulator(drop={3}) as board:
+        link = ServoLink.open(board.port, boot_wait=0)
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ class ServoEmulator:
         duplicate: sequence numbers whose reply is sent twice.
         garble: sequence numbers answered with noise instead of the reply.
         vanish_at: close the pty when a command with this sequence number arrives.
+        wrong_echo: sequence numbers of T commands whose echoed targets are off by 1 us.
         banner: send the firmware's boot banner first.
 
     Attributes:
@@ -38,10 +40,11 @@ class ServoEmulator:
     """
 
     def __init__(self, *, boot_lines: int = 0, drop=(), duplicate=(), garble=(),
-                 vanish_at: int | None = None, banner: bool = True):
+                 vanish_at: int | None = None, banner: bool = True, wrong_echo=()):
         self.boot_lines = boot_lines
         self.drop, self.duplicate, self.garble = set(drop), set(duplicate), set(garble)
         self.vanish_at = vanish_at
+        self.wrong_echo = set(wrong_echo)
         self.received: list[str] = []
         self.targets_us = [1500, 1500, 1500]
         self.outputs_us = [1500, 1500, 1500]
@@ -142,7 +145,8 @@ class ServoEmulator:
             self.targets_us = values
             self.outputs_us = list(values)
             self.attached = 7
-            return f"{ok} {_join(values)} {_join(self.outputs_us)}"
+            echoed = [v + 1 for v in values] if seq in self.wrong_echo else values
+            return f"{ok} {_join(echoed)} {_join(self.outputs_us)}"
         if letter == "R":
             self.rates = values
             return f"{ok} {_join(values)}"

@@ -18,7 +18,7 @@ import numpy as np
 from . import trajectory as trajectories
 from .errors import InvalidInput
 from .servo_calibration import Calibration
-from .servo_protocol import format_command
+from .servo_protocol import Reply, format_command
 
 LOG_COLUMNS = (
     ["sample", "time_s", "sent_s"]
@@ -116,12 +116,18 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
         viewer: something with ``display(q_active)``, shown each sample in step.
         log_path: CSV file for `LOG_COLUMNS` (written as the run goes).
         progress: called with the fraction done after each sample.
-        echo: called with each command line (a dry run prints them this way).
+        echo: called with each T reply, or in a dry run with every command line that a
+            real run would send (handshake, rate, watchdog, the move to the start, the
+            samples and the settle queries, numbered alike; see `DryRunLink`).
         realtime: keep the sample rate on the wall clock (default: unless a dry run with no
             viewer).
     """
     if realtime is None:
         realtime = link is not None or viewer is not None
+    dry = link is None
+    if dry:
+        link = DryRunLink(echo)
+        settle_s = settle_s if realtime else 0.0
     count = len(plan.time)
     sent_s = np.full(count, np.nan)
     acked = np.full((count, 3), np.nan)
@@ -132,10 +138,9 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
         log.writerow(LOG_COLUMNS)
     late, final = 0, None
     try:
-        if link is not None:
-            link.set_rate(plan.calibration.rates_us_per_s(plan.speed_deg_s))
-            link.set_watchdog(watchdog_ms)
-            _go_to_start(link, plan, settle_s)
+        link.set_rate(plan.calibration.rates_us_per_s(plan.speed_deg_s))
+        link.set_watchdog(watchdog_ms)
+        _go_to_start(link, plan, settle_s)
         period = 1.0 / plan.rate_hz
         start = time.monotonic()
         for k in range(count):
@@ -148,11 +153,8 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
                     start -= wait
                     late += wait < -period
             pulses = tuple(int(p) for p in plan.pulses_us[k])
-            if link is None:
-                if echo is not None:
-                    echo(format_command("T", k + 1, pulses))
-            else:
-                reply = link.send_pulses(pulses)
+            reply = link.send_pulses(pulses)
+            if not dry:
                 acked[k], outputs[k] = reply.values[:3], reply.values[3:6]
                 if echo is not None:
                     echo(reply.describe())
@@ -163,10 +165,12 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
                 log.writerow(_log_row(plan, k, sent_s[k], acked[k], outputs[k]))
             if progress is not None:
                 progress((k + 1) / count)
-        if link is not None:
-            final = link.wait_settled(timeout=2.0 + _travel_s(plan, outputs[-1]))
+        final = link.wait_settled(timeout=2.0 + _travel_s(plan, outputs[-1],
+                                                          plan.pulses_us[-1]))
+        if dry:
+            final = None
     except BaseException:
-        if link is not None:
+        if not dry:
             link.safe_stop()
         raise
     finally:
@@ -178,16 +182,55 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
 def _go_to_start(link, plan: MirrorPlan, settle_s: float) -> None:
     """Send sample 0, wait for the rate-limited outputs to reach it, then `settle_s` [s]."""
     reply = link.send_pulses(tuple(int(p) for p in plan.pulses_us[0]))
-    link.wait_settled(timeout=2.0 + _travel_s(plan, reply.values[3:6]))
-    time.sleep(settle_s)
+    link.wait_settled(timeout=2.0 + _travel_s(plan, reply.values[3:6], plan.pulses_us[0]))
+    if settle_s > 0:
+        time.sleep(settle_s)
 
 
-def _travel_s(plan: MirrorPlan, outputs_us) -> float:
-    """Time the board needs from `outputs_us` to the plan's last target [s]."""
+def _travel_s(plan: MirrorPlan, outputs_us, target_us) -> float:
+    """Time the board needs from `outputs_us` to `target_us` at the plan's rate limit [s]."""
     rates = np.array(plan.calibration.rates_us_per_s(plan.speed_deg_s), dtype=float)
-    distance = np.abs(np.asarray(outputs_us, dtype=float) - plan.pulses_us[-1])
+    distance = np.abs(np.asarray(outputs_us, dtype=float) - np.asarray(target_us, dtype=float))
     distance = np.where(np.isfinite(distance), distance, 2000.0)
     return float(np.max(distance / rates))
+
+
+class DryRunLink:
+    """A stand-in `ServoLink` for dry runs: an ideal board that records what it is sent.
+
+    It numbers commands as a real link does from its handshake (``H 1``) on, and its outputs
+    reach every target at once, so each `wait_settled` costs one ``Q``: the lines passed to
+    `echo` (and kept in `sent`) are those a real run sends to a board that keeps up.
+    """
+
+    def __init__(self, echo=None):
+        self.echo, self.sent, self._seq = echo, [], 0
+        self._targets = (1500, 1500, 1500)
+        self._command("H")
+
+    def _command(self, letter: str, values=()) -> None:
+        self._seq += 1
+        line = format_command(letter, self._seq, values)
+        self.sent.append(line)
+        if self.echo is not None:
+            self.echo(line)
+
+    def set_rate(self, rates_us_per_s) -> None:
+        self._command("R", tuple(int(v) for v in rates_us_per_s))
+
+    def set_watchdog(self, milliseconds: int) -> None:
+        self._command("W", (int(milliseconds),))
+
+    def send_pulses(self, pulses_us) -> Reply:
+        self._targets = tuple(int(v) for v in pulses_us)
+        self._command("T", self._targets)
+        return Reply(self._seq, "T", self._targets * 2)
+
+    def wait_settled(self, timeout: float):
+        self._command("Q")
+
+    def safe_stop(self) -> None:
+        pass
 
 
 def _log_row(plan: MirrorPlan, k: int, sent_s: float, acked, outputs) -> list:

@@ -14,6 +14,7 @@ import math
 import time as _time
 import zipfile
 from dataclasses import dataclass, field, fields
+from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +43,13 @@ class SimulationError(RrrPinError, RuntimeError):
         super().__init__(f"{message} at t = {time:.4f} s")
 
 
+def _check_number(name, value, expected, zero=False):
+    """Raise InvalidInput unless `value` is a finite real > 0 (>= 0 with `zero`)."""
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value) \
+            or value < 0 or (value == 0 and not zero):
+        raise InvalidInput(name, value, expected)
+
+
 @dataclass(frozen=True)
 class GaussianDisturbance:
     """White Gaussian torque noise, clipped to |D| <= limit, redrawn every control step.
@@ -54,6 +62,10 @@ class GaussianDisturbance:
     limit: float = 1.0
     name = "gaussian"
 
+    def __post_init__(self):
+        _check_number("std", self.std, "a finite standard deviation >= 0 [N m]", zero=True)
+        _check_number("limit", self.limit, "a finite clip bound > 0 [N m]")
+
     def sequence(self, times: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         return np.clip(rng.normal(0.0, self.std, (len(times), 3)), -self.limit, self.limit)
 
@@ -64,6 +76,9 @@ class ConstantDisturbance:
 
     value: tuple[float, float, float] = (0.5, 0.5, 0.5)
     name = "constant"
+
+    def __post_init__(self):
+        as_vector("value", self.value, 3)
 
     def sequence(self, times, rng):
         return np.tile(np.asarray(self.value, dtype=float), (len(times), 1))
@@ -77,6 +92,11 @@ class SinusoidalDisturbance:
     frequency: float = 1.0
     phase: tuple[float, float, float] = (0.0, 2.0944, 4.1888)
     name = "sinusoidal"
+
+    def __post_init__(self):
+        as_vector("amplitude", self.amplitude, 3)
+        _check_number("frequency", self.frequency, "a finite frequency >= 0 [Hz]", zero=True)
+        as_vector("phase", self.phase, 3)
 
     def sequence(self, times, rng):
         angle = 2 * math.pi * self.frequency * np.asarray(times)[:, None] + np.asarray(self.phase)
@@ -96,7 +116,11 @@ class SimulationResult:
         time [s]; q_a, dq_a: plant state [rad, rad/s]; q_d, dq_d: reference; pose,
         pose_desired: actual and desired platform pose [m, m, rad]; tau: commanded torque
         [N m]; disturbance [N m]; gains: name -> (N, 3); step_time: controller compute time
-        per step [s]; info: scenario description (controller, profile, seed, rates, ...).
+        per step [s] (compute and update). With the compiled loop the steps are not timed
+        one by one: `controller.compute` is re-run and timed afterwards at up to
+        `TIMED_STEPS` recorded states, spread over the run, and step_time is NaN at the
+        other steps (use np.nanmedian); info: scenario description (controller, profile,
+        seed, rates, ...).
     """
 
     time: np.ndarray
@@ -158,6 +182,48 @@ def _rk4(f, q, dq, dt):
             dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
 
 
+TIMED_STEPS = 500
+"""Recorded states at which `controller.compute` is re-timed after a compiled run."""
+
+
+def _time_compiled_steps(controller, out, ref):
+    """Return step_time (N,) [s]: `controller.compute` timed at up to TIMED_STEPS recorded
+    states of a compiled run (fresh writable inputs, warm start from the recorded pose),
+    NaN elsewhere; the controller's pose warm start is restored afterwards."""
+    n = len(ref.time)
+    step_time = np.full(n, np.nan)
+    saved_pose = np.array(controller._pose, dtype=float)
+    try:
+        for k in np.unique(np.linspace(0, n - 1, min(n, TIMED_STEPS)).astype(int)):
+            args = [np.array(a[k], dtype=float) for a in (out["q_a"], out["dq_a"], ref.q,
+                                                          ref.dq, ref.ddq)]
+            controller._pose = np.array(out["pose"][k], dtype=float)
+            started = _time.perf_counter()
+            controller.compute(*args)
+            step_time[k] = _time.perf_counter() - started
+    except RrrPinError:  # a state the compiled loop passed; leave the rest untimed
+        pass
+    finally:
+        controller._pose = saved_pose
+    return step_time
+
+
+class _ModelFailure(Exception):
+    """Carries an error of the controller's own model out of the integration loop."""
+
+    def __init__(self, error):
+        super().__init__(str(error))
+        self.error = error
+
+
+def _command(controller, q_, dq_, q_d, dq_d, ddq_d):
+    """controller.compute, with errors of the controller's model told apart from the plant's."""
+    try:
+        return controller.compute(q_, dq_, q_d, dq_d, ddq_d)
+    except (SingularConfiguration, ForwardKinematicsError) as exc:
+        raise _ModelFailure(exc) from exc
+
+
 def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.0,
              substeps=1, disturbance=None, seed=0, initial_error=0.0, zero_order_hold=True,
              torque_limit=None, progress=None) -> SimulationResult:
@@ -171,15 +237,17 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         control_rate: controller rate [Hz] (default 1 kHz).
         substeps: RK4 steps per control period (>= 1).
         disturbance: None or a disturbance model (`GaussianDisturbance`, ...).
-        seed: seed of the disturbance's random generator.
+        seed: seed of the disturbance's random generator (an integer >= 0).
         initial_error: q_a(0) - q_d(0) [rad], scalar or (3,).
         zero_order_hold: False evaluates the control law at every RK4 stage.
         torque_limit: if set, |tau| above it [N m] stops the run with `SimulationError`.
         progress: optional callable(fraction) called about 20 times.
 
     Raises:
-        SingularConfiguration: the plant reached a singularity (message gives the time).
-        SimulationError: the state diverged or the torque limit was exceeded.
+        SingularConfiguration: the plant, or the controller's model, reached a singularity
+            (the message says which, and the time).
+        SimulationError: the state diverged, the plant or the model lost its assembly, or
+            the torque limit was exceeded.
         UnreachablePose: the trajectory leaves the plant's workspace.
     """
     duration = trajectory.duration if duration is None else duration
@@ -188,11 +256,18 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         raise InvalidInput("substeps", substeps, "an integer >= 1")
     if torque_limit is not None and not torque_limit > 0:
         raise InvalidInput("torque_limit", torque_limit, "None or a positive torque [N m]")
+    if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
+        raise InvalidInput("seed", seed, "an integer >= 0")
     ref = sample(plant, trajectory, times)
     initial = as_vector("initial_error", np.full(3, initial_error) if np.ndim(initial_error) == 0
                         else initial_error, 3)
     d_seq = (np.zeros((len(times), 3)) if disturbance is None
              else disturbance.sequence(times, np.random.default_rng(seed)))
+    d_seq = np.array(d_seq, dtype=float)  # our own writable copy
+    if d_seq.shape != (len(times), 3) or not np.all(np.isfinite(d_seq)):
+        raise InvalidInput("disturbance", d_seq, f"a model whose sequence gives finite "
+                           f"torques of shape ({len(times)}, 3) [N m], one row per control "
+                           f"instant, not {d_seq.shape}")
     dt_control = 1.0 / control_rate
     dt = dt_control / substeps
 
@@ -212,10 +287,14 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     def held(tau_total):
         return lambda _, q_, dq_: (dq_, accel(q_, dq_, tau_total))
 
-    def continuous(t0, d):
+    def continuous(t0, d, q_grid):
         def f(offset, q_, dq_):
             r = sample(plant, trajectory, [t0 + offset])
-            return dq_, accel(q_, dq_, controller.compute(q_, dq_, r.q[0], r.dq[0], r.ddq[0]) + d)
+            # a single sample is wrapped to [-pi, pi): bring it to the branch of the
+            # (unwrapped) grid reference it lies next to
+            q_d = q_grid + (r.q[0] - q_grid + math.pi) % (2 * math.pi) - math.pi
+            return dq_, accel(q_, dq_, _command(controller, q_, dq_, q_d, r.dq[0], r.ddq[0])
+                              + d)
         return f
 
     report_every = max(1, n // 20)
@@ -234,12 +313,13 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
             compiled = simulate_compiled(plant, controller, ref, q, dq, pose, d_seq, dt,
                                          substeps, torque_limit, dt_control)
     if compiled is not None:
-        out, gain_log, step_time = compiled
+        out, gain_log = compiled
+        step_time = _time_compiled_steps(controller, out, ref)
     try:
         for k in range(n if compiled is None else 0):
             t = times[k]
             started = _time.perf_counter()
-            tau = controller.compute(q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
+            tau = _command(controller, q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
             gains = controller.gains  # the gains tau was computed with
             controller.update(q, dq, ref.q[k], ref.dq[k], dt_control)
             step_time[k] = _time.perf_counter() - started
@@ -257,10 +337,18 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
                 break
             d = d_seq[k]
             for j in range(substeps):
-                f = held(tau + d) if zero_order_hold else continuous(t + j * dt, d)
+                f = held(tau + d) if zero_order_hold else continuous(t + j * dt, d, ref.q[k])
                 q, dq = _rk4(f, q, dq, dt)
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 raise SimulationError("the state diverged (non-finite)", t, "diverged")
+    except _ModelFailure as failure:
+        exc = failure.error
+        if isinstance(exc, SingularConfiguration):
+            raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
+                                        f" in the controller's model at t = {t:.4f} s"
+                                        ) from exc
+        raise SimulationError(f"the controller's model lost its assembly ({exc})", t,
+                              "diverged") from exc
     except (SingularConfiguration, ForwardKinematicsError) as exc:
         if isinstance(exc, SingularConfiguration):
             raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,

@@ -17,10 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from . import plots
-from .scenario import Scenario, build, run
-
-TIMED_STEPS = 500
-"""States of each run at which the controller's compute is re-timed for the report."""
+from .errors import RrrPinError
+from .scenario import Scenario, run
+from .simulate import TIMED_STEPS
 
 PAPER_FIGURES = {
     ("nominal", "xy"): 4, ("nominal", "errors"): 5, ("nominal", "gains"): 6,
@@ -56,7 +55,9 @@ def scenarios(duration: float | None = None) -> dict[str, list[Scenario]]:
 
 def _ranking(rows: dict, key: str, tolerance: float = 0.01) -> str:
     """Controllers by a metric, smallest first, '=' joining those within `tolerance`."""
-    ordered = sorted(rows, key=lambda c: rows[c][key])
+    ordered = sorted((c for c in rows if rows[c].get(key) is not None), key=lambda c: rows[c][key])
+    if not ordered:
+        return "none (every run failed)"
     text = ordered[0].upper()
     for previous, current in zip(ordered, ordered[1:], strict=False):
         a, b = rows[previous][key], rows[current][key]
@@ -64,38 +65,35 @@ def _ranking(rows: dict, key: str, tolerance: float = 0.01) -> str:
     return text
 
 
-def controller_step_time(scenario: Scenario, result) -> tuple[float, float]:
-    """Return (median, p99) [us] of the scenario's controller `compute` replayed at
-    TIMED_STEPS recorded states of `result`: the same measurement for every law, which the
-    simulator's step times are not (its compiled loop times controller and plant together)."""
-    controller = build(scenario)[1]
-    controller.reset(result.pose[0])
-    picks = np.linspace(0, len(result.time) - 1, min(TIMED_STEPS, len(result.time))).astype(int)
-    times = np.empty(len(picks))
-    zero = np.zeros(3)
-    for j, k in enumerate(picks):
-        # fresh writable arrays, as a control loop has: the result's arrays are read-only,
-        # which numba's typed kernels refuse (the fallback would time the slow path)
-        state = tuple(np.array(a[k]) for a in (result.q_a, result.dq_a, result.q_d,
-                                               result.dq_d)) + (zero,)
-        started = time.perf_counter()
-        controller.compute(*state)
-        times[j] = time.perf_counter() - started
-    return 1e6 * float(np.median(times)), 1e6 * float(np.percentile(times, 99))
-
-
 def _verdict(holds: list[bool]) -> str:
     return "supported" if all(holds) else "contradicted" if not any(holds) else "partly"
 
 
+def _ok(table: dict) -> dict:
+    """The table without the runs that failed (rows with an "error")."""
+    return {name: {c: m for c, m in rows.items() if "error" not in m}
+            for name, rows in table.items()}
+
+
+def _worst(m: dict, key: str, default=None):
+    """The largest of a per-joint metric, ignoring joints where it is undefined (None)."""
+    values = [v for v in m.get(key) or [] if v is not None]
+    return max(values) if values else default
+
+
 def _claims(table: dict) -> list[str]:
-    """The paper's four claims checked against the metrics, with the numbers behind them."""
+    """The paper's four claims checked against the metrics, with the numbers behind them;
+    runs that failed are left out (claims 2 and 3 need all three controllers)."""
+    failed = sorted(f"{name}/{c}" for name, rows in table.items() for c, m in rows.items()
+                    if "error" in m)
+    table = {name: rows for name, rows in _ok(table).items() if rows}
     smallest = {name: _ranking(rows, "rms_joint_error_rad") for name, rows in table.items()}
     nn_best = [order.startswith("NN <") for order in smallest.values()]
     lines = [f"1. *The proposed (NN) controller has the smallest tracking error* — "
              f"**{_verdict(nn_best)}**. RMS joint error, smallest first: "
              + "; ".join(f"{name}: {order}" for name, order in smallest.items()) + "."]
-    if "initial_error" in table:
+    complete = {name for name, rows in table.items() if set(CONTROLLER_ORDER) <= set(rows)}
+    if "initial_error" in complete:
         rows = table["initial_error"]
         order = _ranking(rows, "convergence_time_s")
         times = ", ".join(f"{c.upper()} {1e3 * m['convergence_time_s']:.0f} ms"
@@ -105,7 +103,7 @@ def _claims(table: dict) -> list[str]:
         lines.append(f"2. *Quicker convergence than CTC and SMC* — **{_verdict(beats)}** "
                      f"(0.01 rad initial error; time until the error stays below 5 % of its "
                      f"peak: {times}; order {order}).")
-    if "gaussian" in table:
+    if "gaussian" in complete:
         rows = table["gaussian"]
         order = _ranking(rows, "max_abs_torque_first_500ms_Nm")
         peaks = ", ".join(f"{c.upper()} {m['max_abs_torque_first_500ms_Nm']:.3g} N m"
@@ -115,11 +113,25 @@ def _claims(table: dict) -> list[str]:
         lines.append(f"3. *Lower peak torques than CTC and SMC under disturbance* — "
                      f"**{_verdict(beats)}** (max |tau| over the first "
                      f"0.5 s: {peaks}; order {order}).")
-    percent = {name: max(rows["nn"]["average_percentage_error"]) for name, rows in table.items()}
+    percent = {name: _worst(rows["nn"], "average_percentage_error", float("nan"))
+               for name, rows in table.items() if "nn" in rows}
+    of_range = {name: _worst(rows["nn"], "average_percentage_error_of_range", float("nan"))
+                for name, rows in table.items() if "nn" in rows}
     lines.append(f"4. *NN average percentage error below 1 %* — "
-                 f"**{_verdict([p < 1 for p in percent.values()])}** (max over joints: "
-                 + ", ".join(f"{name} {p:.3g} %" for name, p in percent.items()) + ").")
+                 f"**{_verdict([p < 1 for p in percent.values()])}**, with the error taken "
+                 f"as 100 mean|e_i| / mean|q_d,i| (max over joints: "
+                 + ", ".join(f"{name} {p:.3g} %" for name, p in percent.items())
+                 + "). That reading depends on where theta = 0 is; against the range "
+                 "swept, 100 mean|e_i| / (max q_d,i - min q_d,i): "
+                 + ", ".join(f"{name} {p:.3g} %" for name, p in of_range.items()) + ".")
+    if failed:
+        lines.append("Runs that failed are left out of these checks: " + ", ".join(failed)
+                     + ".")
     return lines
+
+
+def _number(value, scale=1.0, spec=".4g") -> str:
+    return "-" if value is None else format(scale * value, spec)
 
 
 def _report(table: dict, figures: dict, seconds: float) -> str:
@@ -128,20 +140,28 @@ def _report(table: dict, figures: dict, seconds: float) -> str:
             "controller step median / p99 [us] |")
     lines = ["# rrr_pin: the paper's study, reproduced", "",
              "Produced by `rrr-pin reproduce`; every number comes from the simulations of this "
-             f"run ({seconds:.1f} s). Plant and model are the paper profile (Table 1); "
-             "1 kHz control with zero-order hold, RK4. Errors e = q_d - q_a. Controller step: "
-             "one `compute` call (model terms + law), re-timed at 500 recorded states of "
+             f"run ({seconds:.1f} s). The controller's model is the paper profile (Table 1); "
+             "the plant is too, except in the model_error rows, where the plant's masses "
+             "and inertias are 20 % above or below the model's. 1 kHz control with "
+             "zero-order hold, RK4. Errors e = q_d - q_a. Controller step: one `compute` "
+             f"call (model terms + law), re-timed at up to {TIMED_STEPS} recorded states of "
              "each run.", "",
              head, "|" + "---|" * 10]
     for scenario, rows in table.items():
         for controller, m in rows.items():
+            if "error" in m:
+                lines.append(f"| {scenario} | {controller.upper()} | failed: "
+                             f"{m['error'].replace('|', '/')} |" + " |" * 7)
+                continue
             lines.append(
                 f"| {scenario} | {controller.upper()} | {1e3 * m['rms_joint_error_rad']:.4g} | "
                 f"{1e3 * m['max_joint_error_rad']:.4g} | "
                 f"{1e3 * m['max_joint_error_after_settling_rad']:.4g} | "
-                f"{max(m['average_percentage_error']):.3g} | {1e6 * m['rms_pose_error_m']:.4g} | "
+                f"{_number(_worst(m, 'average_percentage_error'), spec='.3g')} | "
+                f"{1e6 * m['rms_pose_error_m']:.4g} | "
                 f"{m['max_abs_torque_Nm']:.4g} | {m['rms_torque_Nm']:.4g} | "
-                f"{m['controller_step_median_us']:.1f} / {m['controller_step_p99_us']:.1f} |")
+                f"{_number(m['step_time_median_us'], spec='.1f')} / "
+                f"{_number(m['step_time_p99_us'], spec='.1f')} |")
     lines += ["", "## The paper's claims against these numbers", ""] + _claims(table)
     lines += ["", "## Figures", ""]
     for (scenario, quantity), path in figures.items():
@@ -160,7 +180,8 @@ def reproduce(out_dir: str | Path, duration: float | None = None, log=print) -> 
         log: progress printer (None for silence).
 
     Returns:
-        metrics by scenario then controller.
+        metrics by scenario then controller; a run that failed (`RrrPinError`) has
+        {"controller", "scenario", "error"} instead, and its row in REPORT.md says why.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -174,27 +195,35 @@ def reproduce(out_dir: str | Path, duration: float | None = None, log=print) -> 
         for scenario in runs:
             done += 1
             t0 = time.perf_counter()
-            result, metric = run(scenario)
-            metric["controller_step_median_us"], metric["controller_step_p99_us"] = (
-                controller_step_time(scenario, result))
+            try:
+                result, metric = run(scenario)
+            except RrrPinError as exc:  # one failing run must not abort the study
+                table[name][scenario.controller] = {
+                    "controller": scenario.controller, "scenario": name, "error": str(exc)}
+                log(f"[{done:2d}/{total}] {name:16s} {scenario.controller:3s}  failed: {exc}")
+                continue
             results[scenario.controller] = result
             table[name][scenario.controller] = metric
             log(f"[{done:2d}/{total}] {name:16s} {scenario.controller:3s}  "
                 f"RMS e {1e3 * metric['rms_joint_error_rad']:.4f} mrad  "
                 f"max |tau| {metric['max_abs_torque_Nm']:.3f} N m  "
                 f"({time.perf_counter() - t0:.1f} s)")
-        for quantity, make in plots.FIGURES.items():
+        for quantity, make in plots.FIGURES.items() if results else ():
             path = out / f"{name}_{quantity}.png"
             figures[(name, quantity)] = plots.save(make(results, f"{name}: {quantity}"), path)
     seconds = time.perf_counter() - started
-    (out / "metrics.json").write_text(json.dumps(table, indent=2) + "\n")
+    (out / "metrics.json").write_text(json.dumps(table, indent=2, allow_nan=False) + "\n")
     (out / "REPORT.md").write_text(_report(table, figures, seconds))
     log(f"wrote {out / 'REPORT.md'}, metrics.json and {len(figures)} figures in {seconds:.1f} s")
     return table
 
 
 def finite_metrics(table: dict) -> bool:
-    """True when every number in the study's metrics is finite."""
+    """True when every run succeeded and every number in its metrics is finite (None, an
+    undefined metric, counts as not finite)."""
+    if any("error" in m for rows in table.values() for m in rows.values()):
+        return False
     values = [v for rows in table.values() for m in rows.values() for v in m.values()
-              if isinstance(v, (int, float, list))]
-    return bool(np.all(np.isfinite(np.hstack([np.ravel(v) for v in values]))))
+              if v is None or isinstance(v, (int, float, list))]
+    flat = [x for v in values for x in (v if isinstance(v, list) else [v])]
+    return all(x is not None and np.isfinite(x) for x in flat)

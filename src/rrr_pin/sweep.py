@@ -210,16 +210,22 @@ def _distributed(client, chunks, in_flight: int):
     from distributed import as_completed
 
     chunks = iter(chunks)
-    first = [client.submit(run_chunk, c, pure=False) for c in
-             (next(chunks, None) for _ in range(in_flight)) if c is not None]
-    pending = as_completed(first)
-    for future in pending:
-        rows = future.result()
-        future.release()
-        nxt = next(chunks, None)
-        if nxt is not None:
-            pending.add(client.submit(run_chunk, nxt, pure=False))
-        yield rows
+    outstanding = [client.submit(run_chunk, c, pure=False) for c in
+                   (next(chunks, None) for _ in range(in_flight)) if c is not None]
+    pending = as_completed(outstanding)
+    try:
+        for future in pending:
+            outstanding.remove(future)
+            rows = future.result()
+            future.release()
+            nxt = next(chunks, None)
+            if nxt is not None:
+                outstanding.append(client.submit(run_chunk, nxt, pure=False))
+                pending.add(outstanding[-1])
+            yield rows
+    finally:  # a chunk raised (or the caller stopped): the chunks in flight are not wanted
+        if outstanding:
+            client.cancel(outstanding)
 
 
 def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=None,

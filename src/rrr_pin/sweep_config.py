@@ -16,7 +16,8 @@ variants x disturbance seeds. TOML tables (``examples/sweep_small.toml`` shows t
 
 Every error is a `SweepConfigError` naming the field ("[grid].model_error = -2: ...").
 Row key: the first 16 hex digits of the SHA-256 of the scenario dict and torque limit as
-canonical JSON, so a resumed sweep recognises finished rollouts whatever their order.
+canonical JSON, so a resumed sweep recognises finished rollouts whatever their order; the
+numeric fields (`FLOAT_FIELDS`, torque limit) are floats first, so 0 and 0.0 are one rollout.
 """
 
 from __future__ import annotations
@@ -59,6 +60,20 @@ class Rollout:
     variant: str
     scenario: dict
     torque_limit: float | None
+
+
+FLOAT_FIELDS = ("model_error", "initial_error", "duration", "control_rate")
+"""Scenario fields held as floats, so that 0 and 0.0 give one rollout and one row key."""
+
+
+def _normalise(fields_: dict) -> dict:
+    """Return scenario fields with the numeric ones as float (bools and strings untouched)."""
+    return {k: float(v) if k in FLOAT_FIELDS and _is_number(v) else v
+            for k, v in fields_.items()}
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def _key(scenario: dict, torque_limit) -> str:
@@ -106,8 +121,11 @@ class SweepConfig:
         try:
             with open(path, "rb") as f:
                 raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as exc:
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise SweepConfigError(str(path), f"not valid TOML ({exc})") from None
+        except OSError as exc:
+            raise SweepConfigError(str(path), f"cannot read the sweep file "
+                                   f"({exc.strerror or exc})") from None
         return cls.from_dict(raw)
 
     @classmethod
@@ -122,7 +140,7 @@ def _check_scenario(field, fields_):
     from .scenario import Scenario
 
     try:
-        return Scenario(**fields_).to_dict()
+        return Scenario(**_normalise(fields_)).to_dict()
     except ValueError as exc:
         raise SweepConfigError(field, str(exc)) from None
 
@@ -144,7 +162,7 @@ def _points(raw, design):
                 raise SweepConfigError(field, "also fixed in [scenario]; give it in one place")
             if not isinstance(values, list) or not values:
                 raise SweepConfigError(field, f"expected a non-empty list, got {values!r}")
-            if len({json.dumps(v) for v in values}) != len(values):
+            if len({json.dumps(_normalise({name: v})[name]) for v in values}) != len(values):
                 raise SweepConfigError(field, f"duplicate values in {values!r}")
             for value in values:
                 _check_scenario(f"{field} = {value!r}", {**base, name: value})
@@ -170,6 +188,9 @@ def _points(raw, design):
         point = {**base}
         for name in names:
             point[name] = draws[name](rng)
+            kind = next(iter(spec[name]))
+            _check_scenario(f"[random].{name}.{kind} drew {point[name]!r}",
+                            {**base, name: point[name]})
         yield point
 
 
@@ -185,7 +206,10 @@ def _distribution(field, spec):
         return lambda rng: args[int(rng.integers(len(args)))]
     if kind not in ("uniform", "normal"):
         raise SweepConfigError(field, f"distribution {kind!r}; allowed: uniform, normal, choice")
-    lo, hi = _number_list(f"{field}.{kind}", args) if len(args) == 2 else (None, None)
+    if not isinstance(args, list) or len(args) != 2:
+        lo, hi = None, None
+    else:
+        lo, hi = _number_list(f"{field}.{kind}", args)
     if lo is None or not (math.isfinite(lo) and math.isfinite(hi)) or (
             kind == "uniform" and lo > hi) or (kind == "normal" and hi < 0):
         what = "[lo, hi] with lo <= hi" if kind == "uniform" else "[mean, std] with std >= 0"
@@ -247,16 +271,17 @@ def _plan(raw, sweep):
         raise SweepConfigError("[sweep].seeds", f"expected a count >= 1 or a list of distinct "
                                f"integers >= 0, got {seeds!r}")
     limit = sweep.get("torque_limit")
-    if limit is not None and not (isinstance(limit, (int, float)) and 0 < limit < math.inf):
+    if limit is not None and not (_is_number(limit) and 0 < limit < math.inf):
         raise SweepConfigError("[sweep].torque_limit", f"expected a torque > 0 [N m], "
                                f"got {limit!r}")
+    limit = None if limit is None else float(limit)
     for key, low in (("chunk", 1), ("flush_rows", 1)):
         value = sweep.get(key, SWEEP_KEYS[key])
         if not isinstance(value, int) or isinstance(value, bool) or value < low:
             raise SweepConfigError(f"[sweep].{key}", f"expected an integer >= {low}, "
                                    f"got {value!r}")
     flush_s = sweep.get("flush_seconds", SWEEP_KEYS["flush_seconds"])
-    if not isinstance(flush_s, (int, float)) or not 0 < flush_s < math.inf:
+    if not _is_number(flush_s) or not 0 < flush_s < math.inf:
         raise SweepConfigError("[sweep].flush_seconds", f"expected seconds > 0, got {flush_s!r}")
     points = list(_points(raw, sweep.get("design", "grid")))
     profiles = {p.get("profile", "paper") for p in points}

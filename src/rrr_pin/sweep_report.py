@@ -103,13 +103,23 @@ def _label(controller, variant) -> str:
     return controller if variant == "default" else f"{controller} ({variant})"
 
 
-def _facets(table) -> tuple[str | None, list]:
-    """Return the level that splits the plots into panels (not model_error) and its values."""
+def _facets(table) -> tuple[str | None, list, int]:
+    """Return the level that splits the plots into panels (not model_error), the values
+    given a panel (at most `MAX_FACETS`) and how many values it has in all."""
     for name in levels(table):
         if name != "model_error":
             values = sorted(set(table.column(name).to_pylist()))
-            return name, values[:MAX_FACETS]
-    return None, [None]
+            return name, values[:MAX_FACETS], len(values)
+    return None, [None], 1
+
+
+def facet_note(table) -> str:
+    """Return the sentence saying which panel values the plots leave out ("" if none)."""
+    facet, shown, total = _facets(table)
+    if total <= len(shown):
+        return ""
+    return (f"Plots show only the first {len(shown)} of the {total} values of {facet} "
+            f"({', '.join(_fmt(v) for v in shown)}); the table above has them all.")
 
 
 def _model_error_bins(data, rows):
@@ -118,8 +128,11 @@ def _model_error_bins(data, rows):
     if len(xs) <= MAX_LEVELS:
         return np.array(xs), [[i for i in rows if data["model_error"][i] == x] for x in xs]
     edges = np.quantile([data["model_error"][i] for i in rows], np.linspace(0, 1, 7))
-    bins = [[i for i in rows if lo <= data["model_error"][i] <= hi]
-            for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+    # half-open bins [lo, hi), the last one closed: a row on an interior edge counts once
+    bins = [[] for _ in range(len(edges) - 1)]
+    for i in rows:
+        k = int(np.searchsorted(edges, data["model_error"][i], side="right")) - 1
+        bins[min(max(k, 0), len(bins) - 1)].append(i)
     return (edges[:-1] + edges[1:]) / 2, bins
 
 
@@ -138,7 +151,7 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
     n = table.num_rows
     label_of = [_label(data["controller"][i], data["variant"][i]) for i in range(n)]
     labels = list(dict.fromkeys(label_of))
-    facet, values = _facets(table)
+    facet, values, _ = _facets(table)
     title = (lambda v: "all rollouts") if facet is None else (lambda v: f"{facet} = {v:g}"
                                                               if isinstance(v, float)
                                                               else f"{facet} = {v}")
@@ -156,6 +169,9 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
             ax.set_xticks(range(1, len(shown) + 1), [lab for lab, _ in shown], rotation=20)
         ax.set_title(title(value), fontsize=9)
     axes[0, 0].set_ylabel(f"{metric} {unit} (successful rollouts)")
+    note = facet_note(table)
+    if note:
+        fig.suptitle(note.split(";")[0], fontsize=8)
     fig.tight_layout()
     fig.savefig(out_dir / "errors_box.png", dpi=110)
     plt.close(fig)
@@ -180,6 +196,8 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
     axes[0, 0].set_ylabel(f"{metric} {unit}\nmean, 95 % t interval")
     axes[1, 0].set_ylabel("success rate\n(no singularity, torque limit, ...)")
     axes[0, 0].legend(fontsize=8)
+    if note:
+        fig.suptitle(note.split(";")[0], fontsize=8)
     fig.tight_layout()
     fig.savefig(out_dir / "error_vs_model_error.png", dpi=110)
     plt.close(fig)
@@ -226,7 +244,9 @@ def write_report(out_dir: str | Path, title: str = "") -> Path:
             ["controller", "status", "error", "rollouts"]), "",
             "Each failed row keeps the full message in the `reason` column of "
             "results.parquet.", ""]
-    text += ["## Plots", ""] + [f"![{name[:-4]}]({name})" for name in images] + [""]
+    note = facet_note(table)
+    text += ["## Plots", ""] + ([note, ""] if note else [])
+    text += [f"![{name[:-4]}]({name})" for name in images] + [""]
     path = out_dir / REPORT_FILE
     path.write_text("\n".join(text))
     return path

@@ -26,9 +26,26 @@ from . import kinematics
 from .errors import InvalidInput, SingularConfiguration, UnreachablePose
 from .params import RobotParams
 
+
+def _check_real(name, value, expected, positive=False, nonnegative=False):
+    """Raise InvalidInput unless `value` is a finite real (> 0 / >= 0 when asked)."""
+    if (isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value)
+            or (positive and value <= 0) or (nonnegative and value < 0)):
+        raise InvalidInput(name, value, expected)
+
+
+def _check_point(name, value, size):
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise InvalidInput(name, value, f"{size} finite numbers")
+
+
 LINE_DURATION = 2.0
 """Default duration of the prototype's line [s]: with the quintic time law the fastest joint
-(limb 3, 18.9 deg in all) peaks at 17.7 deg/s, well inside the servos' 60 deg/s (10 rpm)."""
+(limb 3, 18.9 deg in all) peaks at about 18 deg/s, well inside the servos' 60 deg/s (10 rpm)."""
 
 
 @dataclass(frozen=True)
@@ -45,6 +62,13 @@ class Circle:
     angular_rate: float = 1.0
     phi: float = 0.0
     duration: float = 6.3
+
+    def __post_init__(self):
+        _check_point("center", self.center, 2)
+        _check_real("radius", self.radius, "a finite radius >= 0 [m]", nonnegative=True)
+        _check_real("angular_rate", self.angular_rate, "a finite rate [rad/s]")
+        _check_real("phi", self.phi, "a finite orientation [rad]")
+        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
 
     def __call__(self, t):
         w, r = self.angular_rate, self.radius
@@ -75,6 +99,11 @@ class Line:
     end: tuple[float, float, float] = (0.215, 0.101, 0.0)
     duration: float = LINE_DURATION
 
+    def __post_init__(self):
+        _check_point("start", self.start, 3)
+        _check_point("end", self.end, 3)
+        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+
     def __call__(self, t):
         s, ds, dds = _quintic(np.asarray(t, dtype=float) / self.duration)
         delta = np.subtract(self.end, self.start)
@@ -84,12 +113,13 @@ class Line:
         return X, dX, ddX
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SampledPath:
     """A path through sampled poses, interpolated by a C2 cubic spline (scipy).
 
     Attributes:
-        times: increasing sample times [s], shape (N,). poses: shape (N, 3).
+        times: increasing sample times [s], shape (N,). poses: [m, m, rad], shape (N, 3).
+            Both are read-only copies of what was given.
     """
 
     times: np.ndarray
@@ -104,6 +134,9 @@ class SampledPath:
             raise InvalidInput("times", self.times, "at least 2 strictly increasing times [s]")
         if poses.shape != (len(times), 3) or not np.all(np.isfinite(poses)):
             raise InvalidInput("poses", self.poses, f"finite array of shape ({len(times)}, 3)")
+        for name, array in (("times", times), ("poses", poses)):
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
         object.__setattr__(self, "_spline", CubicSpline(times, poses, bc_type="natural"))
 
     @property
@@ -126,6 +159,12 @@ class FunctionPath:
     velocity: Callable | None = None
     acceleration: Callable | None = None
     h: float = 1e-4
+
+    def __post_init__(self):
+        if not callable(self.pose):
+            raise InvalidInput("pose", self.pose, "a function t -> (x, y, phi)")
+        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+        _check_real("h", self.h, "a finite difference step > 0 [s]", positive=True)
 
     def __call__(self, t):
         times = np.atleast_1d(np.asarray(t, dtype=float))
@@ -163,7 +202,13 @@ def line(**kwargs) -> Line:
 
 @dataclass(frozen=True)
 class Reference:
-    """Joint and pose references sampled at `time` (N,) [s]; arrays are (N, 3)."""
+    """Joint and pose references sampled at `time` (N,) [s]; arrays are (N, 3).
+
+    Attributes:
+        time [s]; pose [m, m, rad], pose_velocity [m/s, m/s, rad/s], pose_acceleration
+        [m/s^2, m/s^2, rad/s^2]: the platform's desired motion; q [rad] (unwrapped along
+        time), dq [rad/s], ddq [rad/s^2]: the actuated joints' references.
+    """
 
     time: np.ndarray
     pose: np.ndarray
@@ -177,12 +222,26 @@ class Reference:
 def joint_reference(params: RobotParams, X, dX, ddX):
     """Return (q, dq, ddq), each (N, 3), for poses X (N, 3) and their derivatives.
 
+    Args:
+        params: the robot's parameters.
+        X, dX, ddX: poses [m, m, rad], their velocities [m/s, m/s, rad/s] and accelerations
+            [m/s^2, m/s^2, rad/s^2], shape (N, 3), in time order.
+
+    Returns:
+        q [rad], dq [rad/s], ddq [rad/s^2], each (N, 3). q is unwrapped along the samples
+        (axis 0): a joint that crosses +-pi goes on continuously past it, as dq says,
+        instead of jumping by 2 pi; the first sample is in [-pi, pi).
+
     Raises:
         UnreachablePose: for the first unreachable sample.
         SingularConfiguration: at a serial singularity (sin beta_i below the threshold).
     """
     X, dX, ddX = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (X, dX, ddX))
-    theta = kinematics.inverse_kinematics_batch(params, X)
+    for name, a in (("X", X), ("dX", dX), ("ddX", ddX)):
+        if a.ndim != 2 or a.shape[1] != 3 or a.shape != X.shape or not np.all(np.isfinite(a)):
+            raise InvalidInput(name, a, "finite poses (or derivatives) of shape (N, 3)")
+    # the IK wraps each sample to [-pi, pi); unwrap along time so q_d stays continuous
+    theta = np.unwrap(kinematics.inverse_kinematics_batch(params, X), axis=0)
     l1 = params.active.length
     u = np.stack([np.cos(theta), np.sin(theta)], -1)
     Eu = np.stack([-u[..., 1], u[..., 0]], -1)
@@ -212,7 +271,10 @@ def joint_reference(params: RobotParams, X, dX, ddX):
 def sample(robot_or_params, trajectory, times) -> Reference:
     """Return the `Reference` of `trajectory` at `times` [s] for a Robot or RobotParams.
 
+    `times` should be in increasing order: q is unwrapped along them (`joint_reference`).
+
     Raises:
+        InvalidInput: the trajectory gave non-finite or misshapen poses or derivatives.
         UnreachablePose: names the limb and the first time at which the path leaves the
             workspace.
     """

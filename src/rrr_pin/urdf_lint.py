@@ -89,6 +89,32 @@ def _numbers(element, attribute: str, count: int, default: str, where: str, find
     return values
 
 
+OPTIONAL_NUMBERS = {  # element tag: (attribute, how many numbers), checked where given
+    "origin": (("xyz", 3), ("rpy", 3)),
+    "limit": (("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)),
+    "dynamics": (("damping", 1), ("friction", 1)),
+    "safety_controller": (("soft_lower_limit", 1), ("soft_upper_limit", 1),
+                          ("k_position", 1), ("k_velocity", 1)),
+    "box": (("size", 3),),
+    "cylinder": (("radius", 1), ("length", 1)),
+    "sphere": (("radius", 1),),
+    "mesh": (("scale", 3),),
+}
+"""Numeric attributes of links and joints that must be finite numbers when present."""
+
+
+def _check_numbers(root, findings) -> None:
+    """Report every given numeric attribute of `OPTIONAL_NUMBERS` that is not finite."""
+    for kind in ("link", "joint"):
+        for owner in root.findall(kind):
+            where = f"{kind} {owner.get('name')!r}"
+            for tag, attributes in OPTIONAL_NUMBERS.items():
+                for element in owner.iter(tag):
+                    for attribute, count in attributes:
+                        if element.get(attribute) is not None:
+                            _numbers(element, attribute, count, "", where, findings)
+
+
 def _rpy_matrix(rpy) -> np.ndarray:
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
@@ -161,6 +187,7 @@ def check_urdf(path_or_text, plane_normal=PLANE_NORMAL) -> list[Finding]:
             findings.append(Finding("duplicate-name", f"link {name!r}", "declared twice"))
         links[name] = link
         _check_inertial(link, findings)
+    _check_numbers(root, findings)
     joints, parents_of, children_of = {}, {}, {}
     for joint in root.findall("joint"):
         name = joint.get("name")
@@ -216,7 +243,8 @@ def _check_axes(root, root_link, links, joints, children_of, normal, findings) -
                 continue
             joint = joints[joint_name]
             where = f"joint {joint_name!r}"
-            rpy = _numbers(joint.find("origin"), "rpy", 3, "0 0 0", where, findings)
+            # a bad rpy is reported by _check_numbers; here it only has to be skipped
+            rpy = _numbers(joint.find("origin"), "rpy", 3, "0 0 0", where, [])
             frame = rotation_of[parent] @ _rpy_matrix(rpy if rpy is not None else np.zeros(3))
             rotation_of[child] = frame
             stack.append(child)
@@ -231,16 +259,19 @@ def _check_axes(root, root_link, links, joints, children_of, normal, findings) -
                 continue
             axis_world = frame @ (axis / np.linalg.norm(axis))
             along = float(axis_world @ normal)
+            shown = (axis_world.round(9) + 0.0).tolist()  # + 0.0: no negative zeros
             if kind == "prismatic" and abs(along) > AXIS_TOLERANCE:
                 findings.append(Finding(
                     "axis", where,
-                    f"prismatic axis {axis_world.round(9).tolist()} (world) leaves the plane of "
+                    f"prismatic axis {shown} (world) leaves the plane of "
                     f"motion (normal {normal.tolist()})",
                 ))
-            elif kind != "prismatic" and math.sqrt(max(0.0, 1 - along * along)) > AXIS_TOLERANCE:
+            # |sin| from the cross product: sqrt(1 - cos^2) loses half the digits near 0
+            elif kind != "prismatic" and np.linalg.norm(
+                    np.cross(axis_world, normal)) > AXIS_TOLERANCE:
                 findings.append(Finding(
                     "axis", where,
-                    f"{kind} axis {axis_world.round(9).tolist()} (world) is not normal to the "
+                    f"{kind} axis {shown} (world) is not normal to the "
                     f"plane of motion (normal {normal.tolist()})",
                 ))
 

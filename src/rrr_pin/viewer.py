@@ -52,10 +52,11 @@ class Viewer:
         root: the meshcat visualizer at ``/meshcat/rrr_pin``, for objects of your own.
         scene_in_meshcat: placement (4, 4) of the robot's world frame in meshcat's frame.
 
-    Example:
-        >>> viewer = Viewer(robot)                      # doctest: +SKIP
-        >>> viewer.display(robot.inverse_kinematics([0.21, 0.21, 0]))  # doctest: +SKIP
-        >>> viewer.close()                              # doctest: +SKIP
+    Example (starts a server, so it is not a doctest)::
+
+        viewer = Viewer(robot)
+        viewer.display(robot.inverse_kinematics([0.21, 0.21, 0]))
+        viewer.close()
     """
 
     def __init__(self, robot, *, host: str = LOOPBACK, port: int | None = None,

@@ -8,7 +8,8 @@ from ..errors import InvalidInput, as_vector
 
 
 def diagonal_gain(name: str, value, allow_zero: bool = False) -> np.ndarray:
-    """Return a gain as a fresh (3,) array (a scalar is repeated), validated finite > 0."""
+    """Return a gain as a fresh (3,) array (a scalar is repeated), validated finite and > 0
+    (>= 0 with `allow_zero`)."""
     try:
         gain = np.array(np.broadcast_to(np.asarray(value, dtype=float), (3,)))
     except (TypeError, ValueError):
@@ -18,6 +19,14 @@ def diagonal_gain(name: str, value, allow_zero: bool = False) -> np.ndarray:
     if np.any(gain < 0) or (not allow_zero and np.any(gain == 0)):
         raise InvalidInput(name, value, "positive values" if not allow_zero else ">= 0")
     return gain
+
+
+def scalar_gain(name: str, value, allow_zero: bool = False) -> float:
+    """Return a scalar gain as a float, validated finite and > 0 (>= 0 with `allow_zero`);
+    a vector is refused rather than cut to its first entry."""
+    if np.ndim(value) != 0:
+        raise InvalidInput(name, value, "a single finite number (one value for all joints)")
+    return float(diagonal_gain(name, value, allow_zero)[0])
 
 
 class Controller:
@@ -37,13 +46,15 @@ class Controller:
     def __init__(self, model):
         self.model = model
         self._pose = model.params.nominal_pose
+        self._gains_parts, self._gains_vector = (), None
 
     def reset(self, pose=None) -> None:
         """Forget internal state; `pose` is the warm start of the model's FK [m, m, rad]."""
         self._pose = self.model.params.nominal_pose if pose is None else as_vector("pose", pose, 3)
 
     def terms(self, q_active, dq_active):
-        """Return the model's (M_hat, h_hat) at the measured state, warm-started FK."""
+        """Return the model's (M_hat (3, 3) [kg m^2], h_hat (3,) [N m]) at the measured state
+        (q_active [rad], dq_active [rad/s]), its FK warm-started from the last pose."""
         M_hat, h_hat, self._pose = self.model.terms(q_active, dq_active, self._pose)
         return M_hat, h_hat
 
@@ -60,6 +71,21 @@ class Controller:
             raise InvalidInput("tau", tau, "finite torques: the gains or the errors are too "
                                "large, the control law overflowed")
         return tau
+
+    def _law_gains(self, *parts) -> np.ndarray:
+        """The gains vector of the compiled law (layout of `rrr_pin.fast.LAW_CTC`) from
+        `parts` (gain arrays and scalars), rebuilt only when a part is a new object: the
+        per-step cost of a fixed gain is then nil. Array parts are made read-only so that an
+        in-place change cannot go unseen (assign a new array instead)."""
+        cached = self._gains_parts
+        if len(cached) != len(parts) or any(a is not b for a, b in zip(cached, parts,
+                                                                          strict=False)):
+            for part in parts:
+                if isinstance(part, np.ndarray):
+                    part.setflags(write=False)
+            self._gains_vector = np.concatenate([np.ravel(p) for p in parts]).astype(float)
+            self._gains_parts = parts
+        return self._gains_vector
 
     def _fused_torque(self, law: str, gains, q_active, dq_active, q_d, dq_d, ddq_d):
         """tau [N m] of the law named `law` ("ctc", "smc", "nn") with its gains vector (the

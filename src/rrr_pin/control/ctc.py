@@ -34,13 +34,10 @@ class ComputedTorque(Controller):
         # kernels, the same numbers as the generic law to rounding. It returns None for
         # anything unusual (lists, non-finite input, singular state, overflow); the generic
         # `Controller.compute` then validates and raises the proper error.
-        fast = getattr(self.model, "_fast_path", None)
-        law = getattr(fast(), "computed_torque", None) if fast is not None else None
-        if law is not None:
-            result = law(q_active, dq_active, self._pose, q_d, dq_d, ddq_d, self.kp, self.kv)
-            if result is not None:
-                tau, self._pose = result
-                return tau
+        gains = self._law_gains(self.kp, self.kv)
+        tau = self._fused_torque("ctc", gains, q_active, dq_active, q_d, dq_d, ddq_d)
+        if tau is not None:
+            return tau
         return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
 
     def _command(self, e, de, ddq_d):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InvalidInput, as_vector
-from .base import Controller, diagonal_gain
+from ..errors import GainOverflow, as_vector
+from .base import Controller, diagonal_gain, scalar_gain
 
 
 def sigmoid_output(x: np.ndarray, yg: float) -> np.ndarray:
@@ -46,8 +46,11 @@ class NeuralGainTuning(Controller):
     Args:
         model: the `Robot` the law believes in.
         kp0, kv0: initial gains (paper 800 and 50 without disturbance, 500 and 50 with).
-        mu_p, mu_v: tuning speeds (paper 50000, 100).
-        yg: sigmoid shape Y_g (paper 0.01).
+        mu_p, mu_v: tuning speeds, scalars (paper 50000, 100).
+        yg: sigmoid shape Y_g, a scalar (paper 0.01).
+
+    Raises:
+        GainOverflow (from `update`): the gain update (18)-(20) overflowed.
         per_second: see above.
     """
 
@@ -58,9 +61,9 @@ class NeuralGainTuning(Controller):
         super().__init__(model)
         self.kp0 = diagonal_gain("kp0", kp0)
         self.kv0 = diagonal_gain("kv0", kv0)
-        self.mu_p = float(diagonal_gain("mu_p", mu_p, allow_zero=True)[0])
-        self.mu_v = float(diagonal_gain("mu_v", mu_v, allow_zero=True)[0])
-        self.yg = float(diagonal_gain("yg", yg)[0])
+        self.mu_p = scalar_gain("mu_p", mu_p, allow_zero=True)
+        self.mu_v = scalar_gain("mu_v", mu_v, allow_zero=True)
+        self.yg = scalar_gain("yg", yg)
         self.per_second = bool(per_second)
         self.kp, self.kv = self.kp0.copy(), self.kv0.copy()
 
@@ -71,7 +74,7 @@ class NeuralGainTuning(Controller):
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
         # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
         # anything unusual, and the generic `Controller.compute` validates and raises
-        gains = np.concatenate((self.kp, self.kv, (self.mu_p, self.mu_v, self.yg, 1.0)))
+        gains = self._law_gains(self.kp, self.kv, self.mu_p, self.mu_v, self.yg, 1.0)
         tau = self._fused_torque("nn", gains, q_active, dq_active, q_d, dq_d, ddq_d)
         if tau is not None:
             return tau
@@ -88,8 +91,7 @@ class NeuralGainTuning(Controller):
         kp = self.kp + scale * self.mu_p * e * e * slope
         kv = self.kv + scale * self.mu_v * e * de * slope
         if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kv))):
-            raise InvalidInput("q_d", q_d, "tracking errors small enough for the gain update "
-                               "(18)-(20) to stay finite")
+            raise GainOverflow(self.name, self.kp, self.kv, e, de)
         self.kp, self.kv = kp, kv
 
     @property

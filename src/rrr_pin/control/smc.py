@@ -47,7 +47,7 @@ class HybridSlidingMode(Controller):
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
         # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
         # anything unusual, and the generic `Controller.compute` validates and raises
-        gains = np.concatenate((self.kp, self.kv, self.lam, self.ks, self.psi))
+        gains = self._law_gains(self.kp, self.kv, self.lam, self.ks, self.psi)
         tau = self._fused_torque("smc", gains, q_active, dq_active, q_d, dq_d, ddq_d)
         if tau is not None:
             return tau
