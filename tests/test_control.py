@@ -122,18 +122,20 @@ def test_bad_gains_are_rejected(robot, make, match):
         make(robot)
 
 
-@pytest.mark.parametrize("kind", [ComputedTorque, HybridSlidingMode])
-def test_a_reassigned_gain_is_used_and_an_in_place_change_is_refused(robot, kind):
+@pytest.mark.parametrize("kind", [ComputedTorque, HybridSlidingMode, NeuralGainTuning])
+def test_a_changed_gain_is_used_and_reading_one_never_aliases(robot, kind):
     state = (robot.inverse_kinematics([0.21, 0.21, 0]), np.array([0.1, 0.2, -0.1]))
     ref = (state[0] + 0.01, np.zeros(3), np.ones(3))
     ctrl = kind(robot)
     ctrl.reset([0.21, 0.21, 0])
     before = ctrl.compute(*state, *ref)
-    ctrl.kp = np.full(3, 2000.0)  # a new array: the cached gains vector follows it
+    ctrl.kp *= 2.5  # read, scale, assign: the law vector of the fast path follows
+    ctrl.kv[0] = 1.0  # a copy: changes nothing
     after = ctrl.compute(*state, *ref)
-    fresh = kind(robot, kp=2000.0)
+    fresh = kind(robot, **{("kp0" if kind is NeuralGainTuning else "kp"): 2.5 * (
+        800.0 if kind is NeuralGainTuning else 1000.0)})
     fresh.reset([0.21, 0.21, 0])
     assert after == pytest.approx(fresh.compute(*state, *ref), rel=1e-12)
     assert not np.allclose(after, before)
-    with pytest.raises(ValueError, match="read-only"):
-        ctrl.kv[0] = 1.0  # would go unseen by the cached vector
+    with pytest.raises(InvalidInput, match="kv: expected positive"):
+        ctrl.kv = -1.0

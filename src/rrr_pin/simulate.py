@@ -182,7 +182,7 @@ def _rk4(f, q, dq, dt):
             dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
 
 
-TIMED_STEPS = 500
+TIMED_STEPS = 100
 """Recorded states at which `controller.compute` is re-timed after a compiled run."""
 
 

@@ -29,6 +29,29 @@ def scalar_gain(name: str, value, allow_zero: bool = False) -> float:
     return float(diagonal_gain(name, value, allow_zero)[0])
 
 
+class Gain:
+    """A controller gain stored in the controller's law vector `_law` (the layout the compiled
+    laws read, `rrr_pin.fast.LAW_CTC`), so the fast path passes one array with no per-step
+    copying. Reading gives a copy ((3,) array, or a float when `size` is 1); assigning
+    validates (`diagonal_gain` / `scalar_gain`)."""
+
+    def __init__(self, start: int, size: int = 3, allow_zero: bool = False):
+        self.start, self.size, self.allow_zero = start, size, allow_zero
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        values = obj._law[self.start:self.start + self.size]
+        return values.copy() if self.size == 3 else float(values[0])
+
+    def __set__(self, obj, value):
+        check = diagonal_gain if self.size == 3 else scalar_gain
+        obj._law[self.start:self.start + self.size] = check(self.name, value, self.allow_zero)
+
+
 class Controller:
     """A joint-space tracking controller built on the model it believes in.
 
@@ -42,11 +65,13 @@ class Controller:
     """
 
     name = "controller"
+    law_size = 0
+    """Length of the gains vector `_law` of the compiled law (see `Gain`)."""
 
     def __init__(self, model):
         self.model = model
         self._pose = model.params.nominal_pose
-        self._gains_parts, self._gains_vector = (), None
+        self._law = np.zeros(self.law_size)
 
     def reset(self, pose=None) -> None:
         """Forget internal state; `pose` is the warm start of the model's FK [m, m, rad]."""
@@ -71,21 +96,6 @@ class Controller:
             raise InvalidInput("tau", tau, "finite torques: the gains or the errors are too "
                                "large, the control law overflowed")
         return tau
-
-    def _law_gains(self, *parts) -> np.ndarray:
-        """The gains vector of the compiled law (layout of `rrr_pin.fast.LAW_CTC`) from
-        `parts` (gain arrays and scalars), rebuilt only when a part is a new object: the
-        per-step cost of a fixed gain is then nil. Array parts are made read-only so that an
-        in-place change cannot go unseen (assign a new array instead)."""
-        cached = self._gains_parts
-        if len(cached) != len(parts) or any(a is not b for a, b in zip(cached, parts,
-                                                                          strict=False)):
-            for part in parts:
-                if isinstance(part, np.ndarray):
-                    part.setflags(write=False)
-            self._gains_vector = np.concatenate([np.ravel(p) for p in parts]).astype(float)
-            self._gains_parts = parts
-        return self._gains_vector
 
     def _fused_torque(self, law: str, gains, q_active, dq_active, q_d, dq_d, ddq_d):
         """tau [N m] of the law named `law` ("ctc", "smc", "nn") with its gains vector (the

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Controller, diagonal_gain
+from .base import Controller, Gain
 
 
 class ComputedTorque(Controller):
@@ -23,19 +23,20 @@ class ComputedTorque(Controller):
     """
 
     name = "ctc"
+    law_size = 6
+    kp = Gain(0)
+    kv = Gain(3)
 
     def __init__(self, model, kp=1000.0, kv=63.25):
         super().__init__(model)
-        self.kp = diagonal_gain("kp", kp)
-        self.kv = diagonal_gain("kv", kv)
+        self.kp, self.kv = kp, kv
 
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
         # Fast path (issue 6, rrr_pin.fast): FK, M_hat, h_hat and this law in two compiled
         # kernels, the same numbers as the generic law to rounding. It returns None for
         # anything unusual (lists, non-finite input, singular state, overflow); the generic
         # `Controller.compute` then validates and raises the proper error.
-        gains = self._law_gains(self.kp, self.kv)
-        tau = self._fused_torque("ctc", gains, q_active, dq_active, q_d, dq_d, ddq_d)
+        tau = self._fused_torque("ctc", self._law, q_active, dq_active, q_d, dq_d, ddq_d)
         if tau is not None:
             return tau
         return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)

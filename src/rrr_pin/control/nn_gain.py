@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import GainOverflow, as_vector
-from .base import Controller, diagonal_gain, scalar_gain
+from .base import Controller, Gain, diagonal_gain
 
 
 def sigmoid_output(x: np.ndarray, yg: float) -> np.ndarray:
@@ -55,27 +55,29 @@ class NeuralGainTuning(Controller):
     """
 
     name = "nn"
+    law_size = 10
+    kp, kv = Gain(0), Gain(3)
+    mu_p, mu_v = Gain(6, size=1, allow_zero=True), Gain(7, size=1, allow_zero=True)
+    yg = Gain(8, size=1)
 
     def __init__(self, model, kp0=800.0, kv0=50.0, mu_p=50000.0, mu_v=100.0, yg=0.01,
                  per_second=False):
         super().__init__(model)
         self.kp0 = diagonal_gain("kp0", kp0)
         self.kv0 = diagonal_gain("kv0", kv0)
-        self.mu_p = scalar_gain("mu_p", mu_p, allow_zero=True)
-        self.mu_v = scalar_gain("mu_v", mu_v, allow_zero=True)
-        self.yg = scalar_gain("yg", yg)
+        self.mu_p, self.mu_v, self.yg = mu_p, mu_v, yg
+        self._law[9] = 1.0  # the compiled law's update scale (unused by compute)
         self.per_second = bool(per_second)
-        self.kp, self.kv = self.kp0.copy(), self.kv0.copy()
+        self.kp, self.kv = self.kp0, self.kv0
 
     def reset(self, pose=None):
         super().reset(pose)
-        self.kp, self.kv = self.kp0.copy(), self.kv0.copy()
+        self.kp, self.kv = self.kp0, self.kv0
 
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
         # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
         # anything unusual, and the generic `Controller.compute` validates and raises
-        gains = self._law_gains(self.kp, self.kv, self.mu_p, self.mu_v, self.yg, 1.0)
-        tau = self._fused_torque("nn", gains, q_active, dq_active, q_d, dq_d, ddq_d)
+        tau = self._fused_torque("nn", self._law, q_active, dq_active, q_d, dq_d, ddq_d)
         if tau is not None:
             return tau
         return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
@@ -92,7 +94,8 @@ class NeuralGainTuning(Controller):
         kv = self.kv + scale * self.mu_v * e * de * slope
         if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kv))):
             raise GainOverflow(self.name, self.kp, self.kv, e, de)
-        self.kp, self.kv = kp, kv
+        # written as they come: (19) may shrink K_v, which assignment would refuse below 0
+        self._law[0:3], self._law[3:6] = kp, kv
 
     @property
     def gains(self):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Controller, diagonal_gain
+from .base import Controller, Gain
 
 
 def saturation(s: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -34,21 +34,18 @@ class HybridSlidingMode(Controller):
     """
 
     name = "smc"
+    law_size = 15
+    kp, kv, lam, ks, psi = Gain(0), Gain(3), Gain(6), Gain(9), Gain(12)
 
     def __init__(self, model, kp=1000.0, kv=63.25, lam=10.0, ks=(100.0, 50.0, 25.0),
                  psi=(0.08, 0.06, 0.02)):
         super().__init__(model)
-        self.kp = diagonal_gain("kp", kp)
-        self.kv = diagonal_gain("kv", kv)
-        self.lam = diagonal_gain("lam", lam)
-        self.ks = diagonal_gain("ks", ks)
-        self.psi = diagonal_gain("psi", psi)
+        self.kp, self.kv, self.lam, self.ks, self.psi = kp, kv, lam, ks, psi
 
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
         # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
         # anything unusual, and the generic `Controller.compute` validates and raises
-        gains = self._law_gains(self.kp, self.kv, self.lam, self.ks, self.psi)
-        tau = self._fused_torque("smc", gains, q_active, dq_active, q_d, dq_d, ddq_d)
+        tau = self._fused_torque("smc", self._law, q_active, dq_active, q_d, dq_d, ddq_d)
         if tau is not None:
             return tau
         return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
