@@ -10,6 +10,7 @@ from rrr_pin.cli import main
 from rrr_pin.control import ComputedTorque, Controller, NeuralGainTuning
 from rrr_pin.metrics import metrics
 from rrr_pin.simulate import (
+    TIMED_STEPS,
     ConstantDisturbance,
     GaussianDisturbance,
     SimulationError,
@@ -223,7 +224,7 @@ def test_compiled_loop_step_times_are_per_step_measurements(robot):
     result = simulate(robot, NeuralGainTuning(robot), T.circle(), duration=0.7)
     assert result.info["compiled_loop"]
     timed = np.isfinite(result.step_time)
-    assert timed.sum() == 500 and timed[0] and timed[-1]
+    assert timed.sum() == TIMED_STEPS and timed[0] and timed[-1]
     assert np.all(result.step_time[timed] > 0)
     m = metrics(result)
     # measured one by one, not the loop's wall time spread evenly
