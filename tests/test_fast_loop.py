@@ -6,7 +6,7 @@ import pytest
 from helpers import random_states
 
 from rrr_pin import InvalidInput, Robot, RobotParams, fast, fast_loop
-from rrr_pin.control import ComputedTorque, Controller, HybridSlidingMode, NeuralGainTuning
+from rrr_pin.control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
 from rrr_pin.errors import GainOverflow
 from rrr_pin.simulate import (
     GaussianDisturbance,
@@ -172,7 +172,7 @@ def test_fused_law_equals_generic_law(paper, law):
         fused.reset(guess)
         generic.reset(guess)
         tau = fused.compute(q_active, dq_active, q_d, dq_d, ddq_d)
-        expected = Controller.compute(generic, q_active, dq_active, q_d, dq_d, ddq_d)
+        expected = generic.generic_compute(q_active, dq_active, q_d, dq_d, ddq_d)
         assert np.abs(tau - expected).max() <= 1e-12 * np.abs(expected).max()
         assert fused._pose == pytest.approx(generic._pose, abs=1e-14)
         if law == "smc":

@@ -120,7 +120,7 @@ def control_cases(robot: Robot) -> tuple[dict, dict]:
     }
     goals = {"Robot.terms: fast, warm start 1e-6 off": "<= 0.75x"}
     try:
-        from .control import ComputedTorque, Controller, HybridSlidingMode, NeuralGainTuning
+        from .control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
     except ImportError:
         pass
     else:
@@ -139,8 +139,8 @@ def control_cases(robot: Robot) -> tuple[dict, dict]:
         generic = ComputedTorque(model=robot)
         generic.reset(ref.pose[0])
         generic_states = cycle(rows)
-        cases["CTC step, generic numpy law (Controller.compute)"] = lambda: Controller.compute(
-            generic, *next(generic_states)
+        cases["CTC step, generic numpy law (Controller.generic_compute)"] = (
+            lambda: generic.generic_compute(*next(generic_states))
         )
         for kind in (HybridSlidingMode, NeuralGainTuning):
             fused = kind(model=robot)  # FK, terms and the law in compiled kernels
@@ -150,7 +150,7 @@ def control_cases(robot: Robot) -> tuple[dict, dict]:
             other.reset(ref.pose[0])
             other_states = cycle(rows)
             cases[f"{kind.__name__} step, generic numpy law (fast terms)"] = (
-                lambda c=other, s=other_states: Controller.compute(c, *next(s))
+                lambda c=other, s=other_states: c.generic_compute(*next(s))
             )
     try:
         import mujoco

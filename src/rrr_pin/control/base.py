@@ -85,7 +85,25 @@ class Controller:
 
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d) -> np.ndarray:
         """Return the actuator torques (3,) [N m] for the measured state (q_active [rad],
-        dq_active [rad/s]) and the reference (q_d [rad], dq_d [rad/s], ddq_d [rad/s^2])."""
+        dq_active [rad/s]) and the reference (q_d [rad], dq_d [rad/s], ddq_d [rad/s^2]).
+
+        Runs the law fused into the model's compiled fast path (`rrr_pin.fast_terms`), the
+        same numbers as `generic_compute` to rounding; anything unusual there (lists,
+        non-finite input, a singular state, overflow) goes to `generic_compute`, which
+        validates and raises the proper error."""
+        fast = getattr(self.model, "_fast_path", None) if self.law_size else None
+        law = getattr(fast(), "control_law", None) if fast is not None else None
+        if law is not None:
+            result = law(self.name, self._law, q_active, dq_active, self._pose, q_d, dq_d,
+                         ddq_d)
+            if result is not None:
+                tau, self._pose = result
+                return tau
+        return self.generic_compute(q_active, dq_active, q_d, dq_d, ddq_d)
+
+    def generic_compute(self, q_active, dq_active, q_d, dq_d, ddq_d) -> np.ndarray:
+        """Return the torques of `compute` through the readable numpy law: the model's
+        `terms` and `_command`, tau = M_hat q'' + h_hat [N m]."""
         q_active = as_vector("q_active", q_active, 3)
         dq_active = as_vector("dq_active", dq_active, 3)
         e = as_vector("q_d", q_d, 3) - q_active
@@ -95,21 +113,6 @@ class Controller:
         if not np.all(np.isfinite(tau)):
             raise InvalidInput("tau", tau, "finite torques: the gains or the errors are too "
                                "large, the control law overflowed")
-        return tau
-
-    def _fused_torque(self, law: str, gains, q_active, dq_active, q_d, dq_d, ddq_d):
-        """tau [N m] of the law named `law` ("ctc", "smc", "nn") with its gains vector (the
-        layout of `rrr_pin.fast.LAW_CTC`) from the model's compiled fast path, the same
-        numbers as the numpy law to rounding; None when there is no fast path or an input is
-        unusual (lists, non-finite, singular state, overflow): `compute` then validates."""
-        fast = getattr(self.model, "_fast_path", None)
-        law_function = getattr(fast(), "control_law", None) if fast is not None else None
-        if law_function is None:
-            return None
-        result = law_function(law, gains, q_active, dq_active, self._pose, q_d, dq_d, ddq_d)
-        if result is None:
-            return None
-        tau, self._pose = result
         return tau
 
     def _command(self, e, de, ddq_d) -> np.ndarray:

@@ -31,16 +31,6 @@ class ComputedTorque(Controller):
         super().__init__(model)
         self.kp, self.kv = kp, kv
 
-    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
-        # Fast path (issue 6, rrr_pin.fast): FK, M_hat, h_hat and this law in two compiled
-        # kernels, the same numbers as the generic law to rounding. It returns None for
-        # anything unusual (lists, non-finite input, singular state, overflow); the generic
-        # `Controller.compute` then validates and raises the proper error.
-        tau = self._fused_torque("ctc", self._law, q_active, dq_active, q_d, dq_d, ddq_d)
-        if tau is not None:
-            return tau
-        return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
-
     def _command(self, e, de, ddq_d):
         return ddq_d + self.kp * e + self.kv * de
 

@@ -74,14 +74,6 @@ class NeuralGainTuning(Controller):
         super().reset(pose)
         self.kp, self.kv = self.kp0, self.kv0
 
-    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
-        # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
-        # anything unusual, and the generic `Controller.compute` validates and raises
-        tau = self._fused_torque("nn", self._law, q_active, dq_active, q_d, dq_d, ddq_d)
-        if tau is not None:
-            return tau
-        return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
-
     def _command(self, e, de, ddq_d):
         return ddq_d + sigmoid_output(self.kp * e + self.kv * de, self.yg)
 

@@ -42,14 +42,6 @@ class HybridSlidingMode(Controller):
         super().__init__(model)
         self.kp, self.kv, self.lam, self.ks, self.psi = kp, kv, lam, ks, psi
 
-    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d):
-        # fast path (rrr_pin.fast_terms): FK, M_hat, h_hat and this law compiled; None for
-        # anything unusual, and the generic `Controller.compute` validates and raises
-        tau = self._fused_torque("smc", self._law, q_active, dq_active, q_d, dq_d, ddq_d)
-        if tau is not None:
-            return tau
-        return super().compute(q_active, dq_active, q_d, dq_d, ddq_d)
-
     def _command(self, e, de, ddq_d):
         s = de + self.lam * e
         return ddq_d + self.kp * e + self.kv * de + self.ks * saturation(s, self.psi)
