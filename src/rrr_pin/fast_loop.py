@@ -96,17 +96,14 @@ def law_vector(controller, dt_control):
     from .control.nn_gain import NeuralGainTuning
     from .control.smc import HybridSlidingMode
 
-    kind = type(controller)
-    if kind is ComputedTorque:
-        return LAW_CTC, np.concatenate([controller.kp, controller.kv])
-    if kind is HybridSlidingMode:
-        c = controller
-        return LAW_SMC, np.concatenate([c.kp, c.kv, c.lam, c.ks, c.psi])
-    if kind is NeuralGainTuning:
-        c = controller
-        scale = dt_control if c.per_second else 1.0
-        return LAW_NN, np.concatenate([c.kp, c.kv, [c.mu_p, c.mu_v, c.yg, scale]])
-    return None
+    codes = {ComputedTorque: LAW_CTC, HybridSlidingMode: LAW_SMC, NeuralGainTuning: LAW_NN}
+    code = codes.get(type(controller))
+    if code is None:
+        return None
+    gains = controller._law.copy()  # the layout the compiled laws read (control.base.Gain)
+    if code == LAW_NN:
+        gains[9] = dt_control if controller.per_second else 1.0
+    return code, gains
 
 
 def closed_loop(plant, controller, ref, q0, dq0, pose0, disturbance, dt, substeps,

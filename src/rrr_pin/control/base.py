@@ -124,5 +124,8 @@ class Controller:
 
     @property
     def gains(self) -> dict[str, np.ndarray]:
-        """Current gains by name, each (3,) (copies)."""
-        return {}
+        """Current K_p [1/s^2] and K_v [1/s], each (3,) (copies); every law vector starts
+        with them. Empty for a controller without a law vector."""
+        if not self.law_size:
+            return {}
+        return {"kp": self._law[0:3].copy(), "kv": self._law[3:6].copy()}

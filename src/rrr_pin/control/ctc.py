@@ -33,7 +33,3 @@ class ComputedTorque(Controller):
 
     def _command(self, e, de, ddq_d):
         return ddq_d + self.kp * e + self.kv * de
-
-    @property
-    def gains(self):
-        return {"kp": self.kp.copy(), "kv": self.kv.copy()}

@@ -88,7 +88,3 @@ class NeuralGainTuning(Controller):
             raise GainOverflow(self.name, self.kp, self.kv, e, de)
         # written as they come: (19) may shrink K_v, which assignment would refuse below 0
         self._law[0:3], self._law[3:6] = kp, kv
-
-    @property
-    def gains(self):
-        return {"kp": self.kp.copy(), "kv": self.kv.copy()}

@@ -45,7 +45,3 @@ class HybridSlidingMode(Controller):
     def _command(self, e, de, ddq_d):
         s = de + self.lam * e
         return ddq_d + self.kp * e + self.kv * de + self.ks * saturation(s, self.psi)
-
-    @property
-    def gains(self):
-        return {"kp": self.kp.copy(), "kv": self.kv.copy()}
