@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_sweep.py [--quick] [--json FILE]
 
 prints a Markdown table (benchmark, value, unit, goal). `rows(quick)` returns the same rows
-as dicts with the fields of `rrr_pin.bench.Row` (name, value, unit, goal), so that
+as dicts with the fields of `rrr_pin.cli.bench.Row` (name, value, unit, goal), so that
 `rrr-pin bench` can append them: ``[Row(**r) for r in bench_sweep.rows()]``.
 
 - Scaling: the same sweep (3 controllers x seeds, 0.5 s rollouts) on a LocalCluster of 1
@@ -28,16 +28,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from rrr_pin.scenario import Scenario
-from rrr_pin.sweep import run_rollout, run_sweep
-from rrr_pin.sweep_config import SweepConfig
+from rrr_pin.sim.scenario import Scenario
+from rrr_pin.sweep.config import SweepConfig
+from rrr_pin.sweep.run import run_rollout, run_sweep
 
 MEMORY_GOAL_MIB = 1024.0
 
 _MEMORY_CHILD = """
 import resource, sys, time
-from rrr_pin.sweep import run_sweep
-from rrr_pin.sweep_config import SweepConfig
+from rrr_pin.sweep.run import run_sweep
+from rrr_pin.sweep.config import SweepConfig
 raw = {"sweep": {"controllers": ["ctc", "smc", "nn"], "seeds": %d, "chunk": 50,
                  "flush_rows": 500},
        "scenario": {"duration": 0.002, "disturbance": "gaussian"}}

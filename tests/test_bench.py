@@ -2,8 +2,8 @@
 
 import pytest
 
-from rrr_pin import Robot, bench
-from rrr_pin.cli import build_parser
+from rrr_pin import Robot
+from rrr_pin.cli import bench, build_parser
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_cli_has_bench():
 
 def test_warm_up_builds_every_kernel():
     assert bench.warm_up() > 0
-    from rrr_pin import fast
+    from rrr_pin.fast import kernels as fast
 
     for kernel in (fast.assemble_kernel, fast.project_kernel, fast.assemble_law_kernel,
                    fast.torque_kernel, fast.forward_kinematics_into,

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from rrr_pin import InvalidInput, Robot
-from rrr_pin import trajectory as T
 from rrr_pin.control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
 from rrr_pin.control.smc import saturation
-from rrr_pin.simulate import simulate
+from rrr_pin.sim import trajectory as T
+from rrr_pin.sim.simulation import simulate
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import pytest
 from helpers import constraint_dynamics_acceleration, random_states
 
 from rrr_pin import Robot, RobotParams
-from rrr_pin.closure import ClosureSystem
-from rrr_pin.dynamics import ReducedDynamics
+from rrr_pin.model.closure import ClosureSystem
+from rrr_pin.model.dynamics import ReducedDynamics
 
 
 @pytest.fixture(scope="module")
@@ -180,6 +180,6 @@ def test_closure_split_must_be_square(robot):
     with pytest.raises(ValueError, match="split must make J_d square"):
         ClosureSystem(robot.model, robot.closures.closures, robot.idx_active[:2])
     with pytest.raises(ValueError, match="names frame 'nowhere'"):
-        from rrr_pin.urdf import LoopClosure
+        from rrr_pin.model.urdf import LoopClosure
 
         ClosureSystem(robot.model, [LoopClosure("c", "tip_1", "nowhere", ("x",))], [0])

@@ -9,17 +9,18 @@ import pytest
 from conftest import require
 from helpers import random_states
 
-from rrr_pin import InvalidInput, LinkParams, Robot, RobotParams, profile, trajectory
+from rrr_pin import InvalidInput, LinkParams, Robot, RobotParams, profile
 from rrr_pin.cli import main
 from rrr_pin.control import ComputedTorque
-from rrr_pin.exports import (
+from rrr_pin.interop.mjcf import (
     EQUALITY_SOLIMP,
     EQUALITY_SOLREF,
     MujocoError,
     mjcf_string,
     write_mjcf,
 )
-from rrr_pin.mujoco_plant import MujocoPlant
+from rrr_pin.interop.mujoco_plant import MujocoPlant
+from rrr_pin.sim import trajectory
 
 try:
     import mujoco
@@ -97,7 +98,7 @@ def test_mujoco_compiles_with_same_inertia_and_closures(name):
 
 def test_mujoco_urdf_import_loses_the_closure_frames():
     """Why the MJCF writes its own sites: MuJoCo's URDF import fuses tip_i/vertex_i away."""
-    from rrr_pin.urdf import urdf_string
+    from rrr_pin.model.urdf import urdf_string
 
     model = mujoco.MjModel.from_xml_string(urdf_string(profile("paper")))
     bodies = {model.body(i).name for i in range(model.nbody)}

@@ -1,4 +1,4 @@
-"""The compiled fast path (rrr_pin.fast) against the pure-Python reference and Pinocchio."""
+"""The compiled fast path (rrr_pin.fast.kernels) against the pure-Python reference and Pinocchio."""
 
 import pickle
 
@@ -13,9 +13,9 @@ from rrr_pin import (
     Robot,
     RobotParams,
     SingularConfiguration,
-    fast,
 )
-from rrr_pin import kinematics as kin
+from rrr_pin.fast import kernels as fast
+from rrr_pin.model import kinematics as kin
 
 
 @pytest.fixture(scope="module", params=["paper", "prototype"])

@@ -1,20 +1,22 @@
-"""The compiled closed loop (rrr_pin.fast_loop) and the fused CTC law against the Python ones."""
+"""The compiled closed loop (rrr_pin.fast.loop) and the fused CTC law against the Python ones."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 from helpers import random_states
 
-from rrr_pin import InvalidInput, Robot, RobotParams, fast, fast_loop
+from rrr_pin import InvalidInput, Robot, RobotParams
 from rrr_pin.control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
 from rrr_pin.errors import GainOverflow
-from rrr_pin.simulate import (
+from rrr_pin.fast import kernels as fast
+from rrr_pin.fast import loop as fast_loop
+from rrr_pin.sim.simulation import (
     GaussianDisturbance,
     SimulationError,
     SinusoidalDisturbance,
     simulate,
 )
-from rrr_pin.trajectory import circle, sample
+from rrr_pin.sim.trajectory import circle, sample
 
 
 class PythonLoopCTC(ComputedTorque):

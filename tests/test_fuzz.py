@@ -33,9 +33,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import rrr_pin
-from rrr_pin import LinkParams, PlatformParams, Robot, RobotParams, RrrPinError, kinematics
+from rrr_pin import LinkParams, PlatformParams, Robot, RobotParams, RrrPinError
 from rrr_pin.cli import main
-from rrr_pin.urdf import read_closures, urdf_string
+from rrr_pin.model import kinematics
+from rrr_pin.model.urdf import read_closures, urdf_string
 
 PACKAGE_DIR = Path(rrr_pin.__file__).resolve().parent
 TIME_LIMIT = 10.0
@@ -386,9 +387,9 @@ def test_controllers(name, gain_a, gain_b, state, q_d, dq_d, ddq_d):
        st.none() | st.floats(1e-3, 10) | floats_any,
        st.sampled_from(["circle", "line"]))
 def test_simulate(name, duration, rate, substeps, initial_error, torque_limit, path_name):
-    from rrr_pin import trajectory
     from rrr_pin.control import CONTROLLERS
-    from rrr_pin.simulate import simulate
+    from rrr_pin.sim import trajectory
+    from rrr_pin.sim.simulation import simulate
 
     # runs stay short when the flags are valid (a valid 1 kHz circle takes seconds); the
     # grid's own cap refuses the huge rates before anything is allocated
@@ -432,7 +433,7 @@ URDF_TEXT = urdf_string(rrr_pin.profile("paper"))
 @FUZZ
 @given(st.integers(0, len(URDF_TEXT)), st.text(max_size=30), st.booleans())
 def test_urdf_loaders(cut, noise, garble):
-    from rrr_pin.urdf_lint import check_urdf
+    from rrr_pin.interop.urdf_lint import check_urdf
 
     text = URDF_TEXT[:cut] + (noise if garble else "")
     closures, _ = call("urdf.read_closures", read_closures, text)
@@ -445,8 +446,8 @@ def test_urdf_loaders(cut, noise, garble):
 @FUZZ
 @given(st.integers(0, 4000), st.binary(max_size=30), st.booleans())
 def test_result_loader(tmp_path_factory, cut, noise, garble):
-    from rrr_pin.playback import Playback
-    from rrr_pin.simulate import SimulationResult
+    from rrr_pin.sim.simulation import SimulationResult
+    from rrr_pin.viewer.playback import Playback
 
     folder = tmp_path_factory.mktemp("loaders")
     valid = _saved_result_bytes(folder)
@@ -463,7 +464,7 @@ def test_result_loader(tmp_path_factory, cut, noise, garble):
 @FUZZ
 @given(st.integers(0, 2000), st.binary(max_size=30), st.booleans())
 def test_calibration_loader(tmp_path_factory, cut, noise, garble):
-    from rrr_pin.servo_calibration import DEFAULT_CALIBRATION, Calibration
+    from rrr_pin.servo.calibration import DEFAULT_CALIBRATION, Calibration
 
     valid = Path(DEFAULT_CALIBRATION).read_bytes()
     path = tmp_path_factory.mktemp("calibration") / "c.toml"
@@ -476,7 +477,7 @@ def test_calibration_loader(tmp_path_factory, cut, noise, garble):
 @FUZZ
 @given(st.integers(0, 3000), st.binary(max_size=30), st.booleans())
 def test_sweep_config_loader(tmp_path_factory, cut, noise, garble):
-    from rrr_pin.sweep_config import SweepConfig
+    from rrr_pin.sweep.config import SweepConfig
 
     valid = (Path(__file__).resolve().parents[1] / "examples" / "sweep_small.toml").read_bytes()
     path = tmp_path_factory.mktemp("sweep") / "s.toml"
@@ -493,9 +494,9 @@ _SAVED = {}
 
 def _saved_result_bytes(folder):
     if "npz" not in _SAVED:
-        from rrr_pin import trajectory
         from rrr_pin.control import ComputedTorque
-        from rrr_pin.simulate import simulate
+        from rrr_pin.sim import trajectory
+        from rrr_pin.sim.simulation import simulate
 
         result = simulate(PAPER, ComputedTorque(PAPER), trajectory.circle(), duration=0.01)
         _SAVED["npz"] = result.save(folder / "r.npz").read_bytes()
@@ -566,7 +567,7 @@ reply_words = st.sampled_from(["OK", "ERR", "#", "-", "H", "T", "R", "W", "Q", "
        | st.text(max_size=60))
 def test_servo_reply_parser(line):
     """Noise, truncated replies, non-ASCII digits ('²'.isdigit() is True)."""
-    from rrr_pin.servo_protocol import ErrorReply, Notice, Reply, parse_line
+    from rrr_pin.servo.protocol import ErrorReply, Notice, Reply, parse_line
 
     reply, _ = call("servo parse_line", parse_line, line)
     if isinstance(reply, Reply):
@@ -581,7 +582,7 @@ def test_servo_reply_parser(line):
        st.lists(st.integers(-5, 70000) | floats_any | junk, max_size=4) | junk)
 def test_servo_command_formatter(command, seq, values):
     """Letters, sequence numbers and values of every type and size."""
-    from rrr_pin.servo_protocol import LINE_MAX, REPLY_VALUES, format_command, parse_line
+    from rrr_pin.servo.protocol import LINE_MAX, REPLY_VALUES, format_command, parse_line
 
     line, _ = call("servo format_command", format_command, command, seq, values)
     if line is not None:
@@ -599,7 +600,7 @@ def test_servo_command_formatter(command, seq, values):
        st.floats(0, 1e4) | floats_any | junk)
 def test_servo_calibration(q_active, speed):
     """Joint angles and speeds, numeric or not."""
-    from rrr_pin.servo_calibration import Calibration
+    from rrr_pin.servo.calibration import Calibration
 
     calibration = Calibration.load()
     pulses, _ = call("Calibration.pulses_us", calibration.pulses_us, q_active)
@@ -639,7 +640,7 @@ def quiet_mujoco():
 @settings(FUZZ, max_examples=200)
 @given(states(), rate_vectors, st.floats(1e-5, 0.05) | floats_any | junk)
 def test_mujoco_plant(quiet_mujoco, state, tau, dt):
-    from rrr_pin.mujoco_plant import MujocoPlant
+    from rrr_pin.interop.mujoco_plant import MujocoPlant
 
     plant = _PLANTS.setdefault("paper", MujocoPlant())
     q_active, dq_active, pose = state
@@ -657,7 +658,7 @@ def test_mujoco_plant(quiet_mujoco, state, tau, dt):
 # half the draws are positive numbers around MJCF_RANGES, so whole links get built often
 @given(*[st.floats(1e-13, 1e7) | numbers_any.map(lambda v: v)] * 3, st.floats(0.05, 2.0))
 def test_mjcf_export(quiet_mujoco, length, mass, inertia, scale):
-    from rrr_pin.exports import mjcf_string
+    from rrr_pin.interop.mjcf import mjcf_string
 
     # hostile length, mass and inertia reach the export (MJCF_RANGES) through the links
     link, _ = call("LinkParams()", LinkParams, length, mass, inertia)

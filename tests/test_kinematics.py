@@ -11,7 +11,7 @@ from rrr_pin import (
     SingularConfiguration,
     UnreachablePose,
 )
-from rrr_pin import kinematics as kin
+from rrr_pin.model import kinematics as kin
 
 NOMINAL = np.array([0.21, 0.21, 0.0])
 

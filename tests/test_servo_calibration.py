@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import tomli_w
 
-from rrr_pin import Robot, trajectory
+from rrr_pin import Robot
 from rrr_pin.errors import InvalidInput
-from rrr_pin.servo_calibration import Calibration, ServoCalibration
-from rrr_pin.servo_protocol import (
+from rrr_pin.servo.calibration import Calibration, ServoCalibration
+from rrr_pin.servo.protocol import (
     ErrorReply,
     Notice,
     Reply,
@@ -18,6 +18,7 @@ from rrr_pin.servo_protocol import (
     format_command,
     parse_line,
 )
+from rrr_pin.sim import trajectory
 
 
 def servo(limb=1, **changes):

@@ -1,6 +1,6 @@
 """The serial driver's error paths and the mirroring loop, against the pure-Python emulator.
 
-The emulator (rrr_pin.servo_emulator) is a real pty: pyserial opens it like a USB port, and
+The emulator (rrr_pin.servo.emulator) is a real pty: pyserial opens it like a USB port, and
 the faults are real bytes (or their absence) on it. The real firmware is tested in
 test_servo_firmware.py.
 """
@@ -10,19 +10,20 @@ import csv
 import numpy as np
 import pytest
 
-from rrr_pin import Robot, trajectory
+from rrr_pin import Robot
 from rrr_pin.cli import main
 from rrr_pin.errors import InvalidInput
-from rrr_pin.servo import ServoLink
-from rrr_pin.servo_calibration import Calibration
-from rrr_pin.servo_emulator import ServoEmulator
-from rrr_pin.servo_mirror import LOG_COLUMNS, mirror, plan_mirroring
-from rrr_pin.servo_protocol import (
+from rrr_pin.servo.calibration import Calibration
+from rrr_pin.servo.emulator import ServoEmulator
+from rrr_pin.servo.link import ServoLink
+from rrr_pin.servo.mirror import LOG_COLUMNS, mirror, plan_mirroring
+from rrr_pin.servo.protocol import (
     ServoDisconnected,
     ServoProtocolError,
     ServoRefused,
     ServoTimeout,
 )
+from rrr_pin.sim import trajectory
 
 SHORT = 0.15  # [s] for the tests that wait for a timeout; the others allow for a loaded CI
 
@@ -219,7 +220,7 @@ def test_servo_without_port_or_dry_run_is_an_error(capsys):
 
 
 def test_viewer_shows_each_sample_in_step_and_ends_at_p2(line_plan):
-    from rrr_pin.viewer import Viewer
+    from rrr_pin.viewer.viewer import Viewer
 
     shown = []
 

@@ -20,9 +20,9 @@ from conftest import require
 
 from rrr_pin import Robot
 from rrr_pin.cli import main
-from rrr_pin.servo import ServoLink
-from rrr_pin.servo_calibration import Calibration, ServoCalibration
-from rrr_pin.servo_protocol import ErrorReply, ServoRefused, parse_line
+from rrr_pin.servo.calibration import Calibration, ServoCalibration
+from rrr_pin.servo.link import ServoLink
+from rrr_pin.servo.protocol import ErrorReply, ServoRefused, parse_line
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "firmware" / "build"
@@ -276,8 +276,8 @@ def test_a_second_run_waits_for_the_travel_back_to_its_start(board):
     """The start is reached at the rate limit from wherever the board is: after a run to P2,
     the next run's start P1 is ~2.4 s away at 8 deg/s (the wait must measure to sample 0,
     not to the plan's last target, where the board already is)."""
-    from rrr_pin import trajectory
-    from rrr_pin.servo_mirror import mirror, plan_mirroring
+    from rrr_pin.servo.mirror import mirror, plan_mirroring
+    from rrr_pin.sim import trajectory
 
     robot, calibration = Robot.from_profile("prototype"), Calibration.load()
     plan = plan_mirroring(robot, trajectory.line(duration=4.5), calibration, rate_hz=10.0,

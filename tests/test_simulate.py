@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from rrr_pin import ForwardKinematicsError, InvalidInput, Robot, SingularConfiguration
-from rrr_pin import trajectory as T
 from rrr_pin.cli import main
 from rrr_pin.control import ComputedTorque, Controller, NeuralGainTuning
-from rrr_pin.metrics import metrics
-from rrr_pin.simulate import (
+from rrr_pin.sim import trajectory as T
+from rrr_pin.sim.metrics import metrics
+from rrr_pin.sim.simulation import (
     TIMED_STEPS,
     ConstantDisturbance,
     GaussianDisturbance,

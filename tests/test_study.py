@@ -1,9 +1,9 @@
 import json
 
-from rrr_pin import study
 from rrr_pin.cli import main
-from rrr_pin.simulate import SimulationError
-from rrr_pin.study import PAPER_FIGURES, _claims, finite_metrics, scenarios
+from rrr_pin.sim.simulation import SimulationError
+from rrr_pin.study import paper as study
+from rrr_pin.study.paper import PAPER_FIGURES, _claims, finite_metrics, scenarios
 
 
 def test_study_covers_the_papers_cases_and_the_extensions():
@@ -106,7 +106,7 @@ def test_plots_keep_the_chosen_matplotlib_backend():
     import matplotlib
     import matplotlib.pyplot as plt
 
-    from rrr_pin import plots
+    from rrr_pin.study import plots
 
     previous = matplotlib.get_backend()
     try:

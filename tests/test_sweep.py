@@ -16,10 +16,12 @@ import pytest
 from scipy import stats
 
 import rrr_pin
-from rrr_pin import trajectory
 from rrr_pin.cli import main
-from rrr_pin.scenario import Scenario
-from rrr_pin.sweep import (
+from rrr_pin.sim import trajectory
+from rrr_pin.sim.scenario import Scenario
+from rrr_pin.sweep.config import SweepConfig, SweepConfigError
+from rrr_pin.sweep.report import summarize, t_interval, wilson_interval, write_report
+from rrr_pin.sweep.run import (
     ROWS_DIR,
     TIMING_COLUMNS,
     SweepError,
@@ -28,8 +30,6 @@ from rrr_pin.sweep import (
     run_rollout,
     run_sweep,
 )
-from rrr_pin.sweep_config import SweepConfig, SweepConfigError
-from rrr_pin.sweep_report import summarize, t_interval, wilson_interval, write_report
 
 BASE = {  # 24 rollouts; the 8 on the line fail at once (unreachable on the paper geometry)
     "sweep": {"name": "test", "controllers": ["ctc", "smc", "nn"], "seeds": 2, "chunk": 2,
@@ -77,8 +77,8 @@ def test_rows_are_the_simulation_metrics(serial):
     (model, plant with 30 % inertia error, controller, disturbance) rather than through
     scenario.run, which the sweep itself calls."""
     from rrr_pin.control import CONTROLLERS
-    from rrr_pin.metrics import metrics
-    from rrr_pin.simulate import DISTURBANCES, simulate
+    from rrr_pin.sim.metrics import metrics
+    from rrr_pin.sim.simulation import DISTURBANCES, simulate
 
     table = load_results(serial[0]).to_pylist()
     rows = [r for r in table if r["ok"] and r["model_error"] == 0.3 and r["seed"] == 1]
@@ -307,7 +307,7 @@ def test_report_summarises_each_group(serial):
 def test_a_crashing_chunk_cancels_the_chunks_in_flight():
     from distributed import Client, LocalCluster
 
-    from rrr_pin.sweep import _distributed
+    from rrr_pin.sweep.run import _distributed
 
     good = Scenario(duration=0.05).to_dict()
     chunks = [[(0, "bad", "default", {**good, "no_such_field": 1}, None)]] + [
@@ -329,7 +329,7 @@ def test_a_crashing_chunk_cancels_the_chunks_in_flight():
 
 
 def test_quantile_bins_count_a_row_on_an_interior_edge_once():
-    from rrr_pin.sweep_report import MAX_LEVELS, _model_error_bins
+    from rrr_pin.sweep.report import MAX_LEVELS, _model_error_bins
 
     values = [float(v) for v in range(MAX_LEVELS + 1)]  # 13 levels: 6 quantile bins
     _, bins = _model_error_bins({"model_error": values}, list(range(len(values))))
@@ -349,8 +349,8 @@ def test_report_says_which_facet_values_the_plots_leave_out(tmp_path):
 
 def test_bench_sweep_rows_join_the_bench_table():
     """`rrr-pin bench --sweep` appends benchmarks/bench_sweep.py's rows (here, small sizes)."""
-    from rrr_pin.bench import Row, format_table, sweep_benchmark
     from rrr_pin.cli import build_parser
+    from rrr_pin.cli.bench import Row, format_table, sweep_benchmark
 
     assert build_parser().parse_args(["bench", "--sweep", "--quick"]).sweep
     rows = [Row(**r) for r in sweep_benchmark().rows(seeds=1, repeats=1, rollouts=30)]

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rrr_pin import InvalidInput, Robot, SingularConfiguration, UnreachablePose
-from rrr_pin import trajectory as T
+from rrr_pin.sim import trajectory as T
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from conftest import require
 
 from rrr_pin import Robot, RobotParams, profile
 from rrr_pin.cli import main
-from rrr_pin.urdf import LoopClosure, read_closures, urdf_string
+from rrr_pin.model.urdf import LoopClosure, read_closures, urdf_string
 
 try:
     import mujoco

@@ -10,8 +10,8 @@ from conftest import require
 
 from rrr_pin import InvalidInput, profile
 from rrr_pin.cli import main
-from rrr_pin.urdf import urdf_string
-from rrr_pin.urdf_lint import Finding, check_urdf
+from rrr_pin.interop.urdf_lint import Finding, check_urdf
+from rrr_pin.model.urdf import urdf_string
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEAN = urdf_string(profile("paper"))

@@ -8,12 +8,12 @@ import pinocchio as pin
 import pytest
 
 import rrr_pin
-from rrr_pin import meshcat_server
 from rrr_pin.errors import InvalidInput
-from rrr_pin.meshcat_server import MeshcatServer, ViewerServerError
-from rrr_pin.playback import Playback
-from rrr_pin.viewer import Viewer
-from rrr_pin.viewer_scene import UnsupportedGeometry, meshcat_shape
+from rrr_pin.viewer import server as meshcat_server
+from rrr_pin.viewer.playback import Playback
+from rrr_pin.viewer.scene import UnsupportedGeometry, meshcat_shape
+from rrr_pin.viewer.server import MeshcatServer, ViewerServerError
+from rrr_pin.viewer.viewer import Viewer
 
 
 @pytest.fixture(scope="module")
@@ -180,9 +180,9 @@ def test_a_failed_start_stops_the_server_it_started(tmp_path):
 
 
 def test_playback_reads_a_saved_simulation_result(tmp_path, viewer, robot):
-    from rrr_pin import trajectory
     from rrr_pin.control import ComputedTorque
-    from rrr_pin.simulate import SimulationResult, simulate
+    from rrr_pin.sim import trajectory
+    from rrr_pin.sim.simulation import SimulationResult, simulate
 
     result = simulate(robot, ComputedTorque(robot), trajectory.circle(), duration=0.3,
                       control_rate=100.0)

@@ -16,7 +16,7 @@ import pytest
 from conftest import require
 
 import rrr_pin
-from rrr_pin.kinematics import platform_vertices
+from rrr_pin.model.kinematics import platform_vertices
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMIUM_ARGS = [
@@ -51,7 +51,7 @@ def browser(tmp_path_factory):
 
 @pytest.fixture
 def viewer(robot):
-    from rrr_pin.viewer import Viewer
+    from rrr_pin.viewer.viewer import Viewer
 
     with Viewer(robot) as viewer:
         yield viewer

@@ -12,7 +12,7 @@ import pytest
 from conftest import require
 
 import rrr_pin
-from rrr_pin.playback import Playback
+from rrr_pin.viewer.playback import Playback
 
 
 @pytest.fixture(autouse=True)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from conftest import require
 
-from rrr_pin.meshcat_server import LOOPBACK, MeshcatServer, ViewerServerError
+from rrr_pin.viewer.server import LOOPBACK, MeshcatServer, ViewerServerError
 
 
 @pytest.fixture(autouse=True)
@@ -145,7 +145,7 @@ def test_server_exits_when_its_parent_is_killed(tmp_path):
     parent_code = textwrap.dedent(
         """
         import sys, time
-        from rrr_pin.meshcat_server import MeshcatServer
+        from rrr_pin.viewer.server import MeshcatServer
         server = MeshcatServer()
         print(server.pid, server.web_url, flush=True)
         time.sleep(60)

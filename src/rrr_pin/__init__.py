@@ -14,8 +14,8 @@ from .errors import (
     SingularConfiguration,
     UnreachablePose,
 )
-from .params import LinkParams, PlatformParams, RobotParams, profile
-from .robot import Robot
+from .model.params import LinkParams, PlatformParams, RobotParams, profile
+from .model.robot import Robot
 
 __all__ = [
     "ForwardKinematicsError",

@@ -31,7 +31,7 @@ def scalar_gain(name: str, value, allow_zero: bool = False) -> float:
 
 class Gain:
     """A controller gain stored in the controller's law vector `_law` (the layout the compiled
-    laws read, `rrr_pin.fast.LAW_CTC`), so the fast path passes one array with no per-step
+    laws read, `rrr_pin.fast.kernels.LAW_CTC`), so the fast path passes one array with no per-step
     copying. Reading gives a copy ((3,) array, or a float when `size` is 1); assigning
     validates (`diagonal_gain` / `scalar_gain`)."""
 
@@ -87,7 +87,7 @@ class Controller:
         """Return the actuator torques (3,) [N m] for the measured state (q_active [rad],
         dq_active [rad/s]) and the reference (q_d [rad], dq_d [rad/s], ddq_d [rad/s^2]).
 
-        Runs the law fused into the model's compiled fast path (`rrr_pin.fast_terms`), the
+        Runs the law fused into the model's compiled fast path (`rrr_pin.fast.terms`), the
         same numbers as `generic_compute` to rounding; anything unusual there (lists,
         non-finite input, a singular state, overflow) goes to `generic_compute`, which
         validates and raises the proper error."""

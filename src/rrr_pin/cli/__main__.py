@@ -1,0 +1,5 @@
+"""`python -m rrr_pin.cli`."""
+
+from .main import main
+
+raise SystemExit(main())

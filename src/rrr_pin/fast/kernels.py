@@ -1,0 +1,733 @@
+"""The numba kernels of the fast path: FK Newton, closure projection W, W^T M W, the CTC,
+SMC and NN laws, and the closed-form tree dynamics and closed loop of `fast_loop`.
+
+All numba code is in this one file because numba's cache checks only the file a function
+is defined in: a kernel compiled into another module would keep stale copies of these.
+`fast_terms` and `fast_loop` hold the Python glue.
+
+The readable reference is `kinematics.forward_kinematics` + `closure.ClosureSystem` +
+`dynamics.ReducedDynamics`; this module computes the same quantities for the 3-RRR in
+closed form, in numba kernels (`cache=True`) that keep every intermediate in local
+scalars, because numpy's per-call overhead on 3-vectors (0.3-3.5 us an operation) costs
+ten times more than the arithmetic. Pinocchio still gives M (CRBA) and nle (RNEA).
+
+Closure of limb i (world XY, E the rotation by +90 deg), with c_i = l1 u(theta_i),
+d_i = l2 u(theta_i + beta_i), a_i = R(phi) r_i (platform centre P to vertex B_i):
+
+.. math::
+
+    \\Phi_i = A_i + c_i + d_i - P - a_i = 0, \\qquad
+    \\dot\\Phi_i = \\dot\\theta_i E c_i + (\\dot\\theta_i + \\dot\\beta_i) E d_i
+        - \\dot P - \\dot\\phi E a_i .
+
+Dotting with d_i removes beta_i: [d_i^T, d_i^T E a_i] Xdot = (d_i^T E c_i) thetadot_i, i.e.
+A Xdot = B thetadot (the `kinematics` module's A, B); dotting with E d_i gives
+betadot_i = ((E d_i)^T Pdot + phidot d_i^T a_i - thetadot_i d_i^T c_i) / l2^2 - thetadot_i.
+The drift W-dot qdot_a solves the same system with the zero-q_a-ddot closure-point
+acceleration gamma_i = -thetadot_i^2 c_i - (thetadot_i + betadot_i)^2 d_i + phidot^2 a_i
+on the right-hand side. Then M_hat = W^T M W and h_hat = W^T (M Wdot qdot_a + nle)
+(eq. (5)). Everything is in SI units; coordinates are in Pinocchio's order
+q = (x, y, phi, theta_1, beta_1, theta_2, beta_2, theta_3, beta_3).
+
+The kernels return a status instead of raising: the caller (`fast_terms`) re-runs the
+reference path on any status but OK, so that errors (InvalidInput, SingularConfiguration,
+ForwardKinematicsError) carry exactly the reference's data and thresholds.
+
+Per call (py-spy on `Robot.terms`, warm start 1e-6 off): Pinocchio's nonLinearEffects 31 %
+and crba 23 %, `assemble_kernel` (dispatch, Newton, W, drift) 19 %, `project_kernel` 12 %,
+the three output allocations 6 %. `FastTerms.control_law` fuses a control law, CTC (9), SMC
+or NN, into the second kernel (`assemble_law_kernel`, then `torque_kernel`) for the
+controllers' `compute`; `fast_loop` compiles a whole closed loop for any of the three
+(`closed_loop_kernel`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+from ..conventions import (
+    FK_MAX_ITERATIONS,
+    FK_TOLERANCE,
+    PLATFORM_VERTEX_ANGLES,
+    SINGULARITY_THRESHOLD,
+)
+
+if TYPE_CHECKING:
+    from ..model.params import RobotParams
+
+OK, BAD_INPUT, FK_SINGULAR, FK_FAILED, NEAR_SINGULAR = 0, 1, 2, 3, 4
+"""Kernel status codes."""
+
+SINGULARITY_MARGIN = 2.0
+"""The kernel's closed-form parallel measure (eigenvalues of A^T A, accurate to ~2e-4
+absolute) hands over to the reference SVD measure below SINGULARITY_MARGIN x threshold,
+so the accept/raise decision is the reference's one."""
+
+# layout of the geometry vector `geom`
+_G_BASE, _G_LOCAL = 0, 6  # A_i (3 x 2) [m]; r_i in the platform frame (3 x 2) [m]
+_G_L1, _G_L2, _G_R, _G_MAXSTEP, _G_TOL, _G_ITER, _G_SING = 12, 13, 14, 15, 16, 17, 18
+_G_SIZE = 19
+
+# layout of the work vector: geometry (19, padded to 20), q (9), v (9, padded to 10),
+# W (9 x 3, row-major), drift (9),
+# limb vectors c_i = l1 u(theta_i) and d_i = l2 u(theta_i + beta_i) (3 x 4: cx, cy, dx, dy)
+# and the commanded acceleration of the CTC law (3); q and v start on 16-byte boundaries
+# so that Pinocchio (eigenpy) maps them without a copy
+_W_Q, _W_V, _W_W, _W_DRIFT, _W_LIMBS, _W_ACC, _W_SIZE = 20, 30, 39, 66, 75, 87, 90
+_IDX_POSE, _IDX_ACTIVE, _IDX_PASSIVE = (0, 1, 2), (3, 5, 7), (4, 6, 8)
+
+
+def geometry_vector(params: RobotParams) -> np.ndarray:
+    """Return the packed geometry the kernels read (layout `_G_*`), shape (19,)."""
+    geom = np.zeros(_G_SIZE)
+    geom[_G_BASE:_G_BASE + 6] = params.base_joints.ravel()
+    r = params.platform.circumradius
+    geom[_G_LOCAL:_G_LOCAL + 6] = [
+        v for a in PLATFORM_VERTEX_ANGLES for v in (r * math.cos(a), r * math.sin(a))
+    ]
+    l2 = params.distal.length
+    geom[[_G_L1, _G_L2, _G_R]] = params.active.length, l2, r
+    geom[_G_MAXSTEP] = 0.1 * l2
+    geom[_G_TOL] = FK_TOLERANCE * l2 * l2
+    geom[_G_ITER] = FK_MAX_ITERATIONS
+    geom[_G_SING] = SINGULARITY_MARGIN * SINGULARITY_THRESHOLD
+    return geom
+
+
+@njit(cache=True, inline="always")
+def _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
+    """Cramer's rule for a 3x3 system; returns (x0, x1, x2, det)."""
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if det == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    x0 = (b0 * c00 + b1 * (a02 * a21 - a01 * a22) + b2 * (a01 * a12 - a02 * a11)) / det
+    x1 = (b0 * c01 + b1 * (a00 * a22 - a02 * a20) + b2 * (a02 * a10 - a00 * a12)) / det
+    x2 = (b0 * c02 + b1 * (a01 * a20 - a00 * a21) + b2 * (a00 * a11 - a01 * a10)) / det
+    return x0, x1, x2, det
+
+
+@njit(cache=True, inline="always")
+def _wrap(angle):
+    """Wrap to [-pi, pi) like `kinematics._wrap`."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _forward_kinematics(geom, c0x, c0y, c1x, c1y, c2x, c2y, x, y, phi):
+    """Newton FK of `kinematics.forward_kinematics` on scalars, for elbow vectors
+    c_i = l1 u(theta_i) [m]; returns (x, y, phi, cos phi, sin phi, status)."""
+    l2 = geom[_G_L2]
+    r, max_step, tol = geom[_G_R], geom[_G_MAXSTEP], geom[_G_TOL]
+    n_iter = int(geom[_G_ITER])
+    ex0, ey0 = geom[0] + c0x, geom[1] + c0y
+    ex1, ey1 = geom[2] + c1x, geom[3] + c1y
+    ex2, ey2 = geom[4] + c2x, geom[5] + c2y
+    c, s = math.cos(phi), math.sin(phi)
+    for iteration in range(n_iter + 1):
+        if iteration > 0:
+            c, s = math.cos(phi), math.sin(phi)
+        # arms a_i = R(phi) r_i and links B_i - C_i
+        ax0 = c * geom[6] - s * geom[7]
+        ay0 = s * geom[6] + c * geom[7]
+        ax1 = c * geom[8] - s * geom[9]
+        ay1 = s * geom[8] + c * geom[9]
+        ax2 = c * geom[10] - s * geom[11]
+        ay2 = s * geom[10] + c * geom[11]
+        lx0, ly0 = x + ax0 - ex0, y + ay0 - ey0
+        lx1, ly1 = x + ax1 - ex1, y + ay1 - ey1
+        lx2, ly2 = x + ax2 - ex2, y + ay2 - ey2
+        f0 = lx0 * lx0 + ly0 * ly0 - l2 * l2
+        f1 = lx1 * lx1 + ly1 * ly1 - l2 * l2
+        f2 = lx2 * lx2 + ly2 * ly2 - l2 * l2
+        if max(abs(f0), abs(f1), abs(f2)) < tol:
+            return x, y, phi, c, s, OK
+        if iteration == n_iter:
+            break
+        # rows 2 (B_i - C_i)^T [I, E a_i]
+        s0, s1, s2, det = _solve3(
+            2.0 * lx0, 2.0 * ly0, 2.0 * (ly0 * ax0 - lx0 * ay0),
+            2.0 * lx1, 2.0 * ly1, 2.0 * (ly1 * ax1 - lx1 * ay1),
+            2.0 * lx2, 2.0 * ly2, 2.0 * (ly2 * ax2 - lx2 * ay2),
+            -f0, -f1, -f2,
+        )  # fmt: skip
+        if det == 0.0:
+            return x, y, phi, c, s, FK_SINGULAR
+        size = max(math.hypot(s0, s1), r * abs(s2))
+        if not math.isfinite(size):
+            break
+        if size > max_step:
+            k = max_step / size
+            s0, s1, s2 = s0 * k, s1 * k, s2 * k
+        x, y, phi = x + s0, y + s1, phi + s2
+    return x, y, phi, c, s, FK_FAILED
+
+
+@njit(cache=True)
+def _inverse_condition_3x3(a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    """sigma_min / sigma_max of a 3x3 matrix from the closed-form eigenvalues of A^T A."""
+    s00 = a00 * a00 + a10 * a10 + a20 * a20
+    s11 = a01 * a01 + a11 * a11 + a21 * a21
+    s22 = a02 * a02 + a12 * a12 + a22 * a22
+    s01 = a00 * a01 + a10 * a11 + a20 * a21
+    s02 = a00 * a02 + a10 * a12 + a20 * a22
+    s12 = a01 * a02 + a11 * a12 + a21 * a22
+    mean = (s00 + s11 + s22) / 3.0
+    off = s01 * s01 + s02 * s02 + s12 * s12
+    p2 = (s00 - mean) ** 2 + (s11 - mean) ** 2 + (s22 - mean) ** 2 + 2.0 * off
+    if p2 <= 1e-300:
+        return 1.0
+    p = math.sqrt(p2 / 6.0)
+    b00, b11, b22 = (s00 - mean) / p, (s11 - mean) / p, (s22 - mean) / p
+    b01, b02, b12 = s01 / p, s02 / p, s12 / p
+    half_det = 0.5 * (
+        b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+        + b02 * (b01 * b12 - b11 * b02)
+    )  # fmt: skip
+    half_det = min(1.0, max(-1.0, half_det))
+    angle = math.acos(half_det) / 3.0
+    largest = mean + 2.0 * p * math.cos(angle)
+    smallest = mean + 2.0 * p * math.cos(angle + 2.0 * math.pi / 3.0)
+    if largest <= 0.0:
+        return 0.0
+    return math.sqrt(max(smallest, 0.0) / largest)
+
+
+@njit(cache=True, inline="always")
+def _limb(geom, i, theta, cx, cy, x, y, c, s):
+    """Limb i at an assembled pose: (beta, d_i, a_i) as scalars [rad, m]."""
+    ax = c * geom[6 + 2 * i] - s * geom[7 + 2 * i]
+    ay = s * geom[6 + 2 * i] + c * geom[7 + 2 * i]
+    link_x = x + ax - geom[2 * i] - cx
+    link_y = y + ay - geom[2 * i + 1] - cy
+    beta = _wrap(math.atan2(link_y, link_x) - theta)
+    # d = l2 u(theta + beta), as Pinocchio places the tip at q, without two more trig calls
+    k = geom[_G_L2] / math.hypot(link_x, link_y)
+    return beta, k * link_x, k * link_y, ax, ay
+
+
+@njit(cache=True, inline="always")
+def _passive_row(geom, W_x, W_y, W_phi, dx, dy, dot_da, dot_dc, own):
+    """W row of beta_i for column k: ((E d)^T W_P + W_phi d^T a - own d^T c) / l2^2 - own."""
+    l2sq = geom[_G_L2] * geom[_G_L2]
+    return (-dy * W_x + dx * W_y + W_phi * dot_da - own * dot_dc) / l2sq - own
+
+
+_VEC = "float64[::1]"
+_empty = np.empty
+
+
+@njit(cache=True)
+def assemble(work, t0, t1, t2, u0, u1, u2, x, y, phi):
+    """`assemble_kernel` on scalars: actuated angles t [rad], rates u [rad/s], guess pose."""
+    geom = work
+    l1 = geom[_G_L1]
+    c0x, c0y = l1 * math.cos(t0), l1 * math.sin(t0)
+    c1x, c1y = l1 * math.cos(t1), l1 * math.sin(t1)
+    c2x, c2y = l1 * math.cos(t2), l1 * math.sin(t2)
+    x, y, phi, c, s, status = _forward_kinematics(
+        geom, c0x, c0y, c1x, c1y, c2x, c2y, x, y, phi
+    )
+    if status != OK:
+        return status
+    b0, d0x, d0y, a0x, a0y = _limb(geom, 0, t0, c0x, c0y, x, y, c, s)
+    b1, d1x, d1y, a1x, a1y = _limb(geom, 1, t1, c1x, c1y, x, y, c, s)
+    b2, d2x, d2y, a2x, a2y = _limb(geom, 2, t2, c2x, c2y, x, y, c, s)
+    # A rows [d^T, d^T E a]; B_ii = d^T E c
+    e0 = d0y * a0x - d0x * a0y
+    e1 = d1y * a1x - d1x * a1y
+    e2 = d2y * a2x - d2x * a2y
+    # parallel measure of the reference: sigma_min / sigma_max of A with column 3 / r.
+    # sigma_min / sigma_max >= |det| / |A|_F^3 decides most calls without eigenvalues.
+    r = geom[_G_R]
+    f0, f1, f2 = e0 / r, e1 / r, e2 / r
+    det_scaled = (
+        d0x * (d1y * f2 - f1 * d2y) - d0y * (d1x * f2 - f1 * d2x) + f0 * (d1x * d2y - d1y * d2x)
+    )
+    frobenius = math.sqrt(
+        d0x * d0x + d0y * d0y + f0 * f0 + d1x * d1x + d1y * d1y + f1 * f1
+        + d2x * d2x + d2y * d2y + f2 * f2
+    )  # fmt: skip
+    if abs(det_scaled) < geom[_G_SING] * frobenius**3:
+        measure = _inverse_condition_3x3(d0x, d0y, f0, d1x, d1y, f1, d2x, d2y, f2)
+        if measure < geom[_G_SING]:
+            return NEAR_SINGULAR
+    B0 = d0y * c0x - d0x * c0y
+    B1 = d1y * c1x - d1x * c1y
+    B2 = d2y * c2x - d2x * c2y
+    # inverse of A by cofactors
+    k00 = d1y * e2 - e1 * d2y
+    k01 = e0 * d2y - d0y * e2
+    k02 = d0y * e1 - e0 * d1y
+    k10 = e1 * d2x - d1x * e2
+    k11 = d0x * e2 - e0 * d2x
+    k12 = e0 * d1x - d0x * e1
+    k20 = d1x * d2y - d1y * d2x
+    k21 = d0y * d2x - d0x * d2y
+    k22 = d0x * d1y - d0y * d1x
+    det = d0x * k00 + d0y * k10 + e0 * k20
+    if det == 0.0:
+        return NEAR_SINGULAR
+    inv = 1.0 / det
+    q = _W_Q
+    work[q + 0], work[q + 1], work[q + 2] = x, y, phi
+    work[q + 3], work[q + 4], work[q + 5] = t0, b0, t1
+    work[q + 6], work[q + 7], work[q + 8] = b1, t2, b2
+    g = _W_LIMBS
+    work[g + 0], work[g + 1], work[g + 2], work[g + 3] = c0x, c0y, d0x, d0y
+    work[g + 4], work[g + 5], work[g + 6], work[g + 7] = c1x, c1y, d1x, d1y
+    work[g + 8], work[g + 9], work[g + 10], work[g + 11] = c2x, c2y, d2x, d2y
+    # W (pin order rows, 3 columns) at offset _W_W, row-major
+    w = _W_W
+    for k in range(27):
+        work[w + k] = 0.0
+    work[w + 0], work[w + 1], work[w + 2] = k00 * B0 * inv, k01 * B1 * inv, k02 * B2 * inv
+    work[w + 3], work[w + 4], work[w + 5] = k10 * B0 * inv, k11 * B1 * inv, k12 * B2 * inv
+    work[w + 6], work[w + 7], work[w + 8] = k20 * B0 * inv, k21 * B1 * inv, k22 * B2 * inv
+    da0 = d0x * a0x + d0y * a0y
+    da1 = d1x * a1x + d1y * a1y
+    da2 = d2x * a2x + d2y * a2y
+    dc0 = d0x * c0x + d0y * c0y
+    dc1 = d1x * c1x + d1y * c1y
+    dc2 = d2x * c2x + d2y * c2y
+    for j in range(3):
+        wx, wy, wphi = work[w + j], work[w + 3 + j], work[w + 6 + j]
+        work[w + 9 + j] = 1.0 if j == 0 else 0.0
+        work[w + 15 + j] = 1.0 if j == 1 else 0.0
+        work[w + 21 + j] = 1.0 if j == 2 else 0.0
+        own0 = 1.0 if j == 0 else 0.0
+        own1 = 1.0 if j == 1 else 0.0
+        own2 = 1.0 if j == 2 else 0.0
+        work[w + 12 + j] = _passive_row(geom, wx, wy, wphi, d0x, d0y, da0, dc0, own0)
+        work[w + 18 + j] = _passive_row(geom, wx, wy, wphi, d1x, d1y, da1, dc1, own1)
+        work[w + 24 + j] = _passive_row(geom, wx, wy, wphi, d2x, d2y, da2, dc2, own2)
+    # v = W dq_a
+    for row in range(9):
+        work[_W_V + row] = (
+            work[w + 3 * row] * u0 + work[w + 3 * row + 1] * u1 + work[w + 3 * row + 2] * u2
+        )
+    # drift: same system with gamma_i = -thetadot^2 c - (thetadot + betadot)^2 d + phidot^2 a
+    vphi = work[_W_V + 2]
+    s0 = (u0 + work[_W_V + 4]) ** 2
+    s1 = (u1 + work[_W_V + 6]) ** 2
+    s2 = (u2 + work[_W_V + 8]) ** 2
+    vphi2 = vphi * vphi
+    g0x = -u0 * u0 * c0x - s0 * d0x + vphi2 * a0x
+    g0y = -u0 * u0 * c0y - s0 * d0y + vphi2 * a0y
+    g1x = -u1 * u1 * c1x - s1 * d1x + vphi2 * a1x
+    g1y = -u1 * u1 * c1y - s1 * d1y + vphi2 * a1y
+    g2x = -u2 * u2 * c2x - s2 * d2x + vphi2 * a2x
+    g2y = -u2 * u2 * c2y - s2 * d2y + vphi2 * a2y
+    h0 = d0x * g0x + d0y * g0y
+    h1 = d1x * g1x + d1y * g1y
+    h2 = d2x * g2x + d2y * g2y
+    zx = (k00 * h0 + k01 * h1 + k02 * h2) * inv
+    zy = (k10 * h0 + k11 * h1 + k12 * h2) * inv
+    zphi = (k20 * h0 + k21 * h1 + k22 * h2) * inv
+    l2sq = geom[_G_L2] * geom[_G_L2]
+    z = _W_DRIFT
+    work[z + 0], work[z + 1], work[z + 2] = zx, zy, zphi
+    work[z + 3], work[z + 5], work[z + 7] = 0.0, 0.0, 0.0
+    work[z + 4] = (-d0y * zx + d0x * zy + zphi * da0 - (-d0y * g0x + d0x * g0y)) / l2sq
+    work[z + 6] = (-d1y * zx + d1x * zy + zphi * da1 - (-d1y * g1x + d1x * g1y)) / l2sq
+    work[z + 8] = (-d2y * zx + d2x * zy + zphi * da2 - (-d2y * g2x + d2x * g2y)) / l2sq
+    return OK
+
+
+@njit(f"int64({_VEC}, {_VEC}, {_VEC}, {_VEC})", cache=True)
+def assemble_kernel(work, q_active, dq_active, pose_guess):
+    """Fill `work` with q, v = W dq_a, W (9 x 3) and W-dot dq_a (layout `_W_*`); return a
+    status (OK, BAD_INPUT, FK_SINGULAR, FK_FAILED, NEAR_SINGULAR)."""
+    if q_active.shape[0] != 3 or dq_active.shape[0] != 3 or pose_guess.shape[0] != 3:
+        return BAD_INPUT
+    if work.shape[0] != _W_SIZE:
+        return BAD_INPUT
+    for k in range(3):
+        if not (
+            math.isfinite(q_active[k])
+            and math.isfinite(dq_active[k])
+            and math.isfinite(pose_guess[k])
+        ):
+            return BAD_INPUT
+    return assemble(
+        work, q_active[0], q_active[1], q_active[2], dq_active[0], dq_active[1], dq_active[2],
+        pose_guess[0], pose_guess[1], pose_guess[2],
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _project(work, M, nle):
+    """M_hat = W^T M W and h_hat = W^T (M W-dot dq_a + nle) as scalars
+    (m00, m01, m02, m11, m12, m22, h0, h1, h2); only M's upper triangle is read (CRBA's
+    convention)."""
+    w, z = _W_W, _W_DRIFT
+    m00 = m01 = m02 = m11 = m12 = m22 = h0 = h1 = h2 = 0.0
+    for i in range(9):
+        wi0, wi1, wi2 = work[w + 3 * i], work[w + 3 * i + 1], work[w + 3 * i + 2]
+        # row i of M W and of M z + nle, from the upper triangle only
+        t0 = t1 = t2 = 0.0
+        tz = nle[i]
+        for k in range(i):
+            m = M[k, i]
+            t0 += m * work[w + 3 * k]
+            t1 += m * work[w + 3 * k + 1]
+            t2 += m * work[w + 3 * k + 2]
+            tz += m * work[z + k]
+        for k in range(i, 9):
+            m = M[i, k]
+            t0 += m * work[w + 3 * k]
+            t1 += m * work[w + 3 * k + 1]
+            t2 += m * work[w + 3 * k + 2]
+            tz += m * work[z + k]
+        m00 += wi0 * t0
+        m01 += wi0 * t1
+        m02 += wi0 * t2
+        m11 += wi1 * t1
+        m12 += wi1 * t2
+        m22 += wi2 * t2
+        h0 += wi0 * tz
+        h1 += wi1 * tz
+        h2 += wi2 * tz
+    return m00, m01, m02, m11, m12, m22, h0, h1, h2
+
+
+@njit(f"int64({_VEC}, float64[:, ::1], {_VEC}, float64[:, ::1], {_VEC}, {_VEC})", cache=True)
+def project_kernel(work, M, nle, M_hat, h_hat, pose):
+    """Write M_hat (3, 3), h_hat (3,) and pose (3,) from `work` and Pinocchio's M and nle;
+    return OK, or BAD_INPUT when h_hat overflowed (rates too large)."""
+    m00, m01, m02, m11, m12, m22, h0, h1, h2 = _project(work, M, nle)
+    M_hat[0, 0], M_hat[0, 1], M_hat[0, 2] = m00, m01, m02
+    M_hat[1, 0], M_hat[1, 1], M_hat[1, 2] = m01, m11, m12
+    M_hat[2, 0], M_hat[2, 1], M_hat[2, 2] = m02, m12, m22
+    h_hat[0], h_hat[1], h_hat[2] = h0, h1, h2
+    pose[0], pose[1], pose[2] = work[_W_Q], work[_W_Q + 1], work[_W_Q + 2]
+    if not (math.isfinite(h0) and math.isfinite(h1) and math.isfinite(h2)):
+        return BAD_INPUT
+    return OK
+
+
+@njit(f"int64({_VEC}, float64[:, ::1], {_VEC}, {_VEC}, {_VEC})", cache=True)
+def torque_kernel(work, M, nle, tau, pose):
+    """Write tau = M_hat a + h_hat [N m] (a from `assemble_law_kernel`) and the pose;
+    BAD_INPUT when tau overflowed (the caller's numpy law then raises)."""
+    m00, m01, m02, m11, m12, m22, h0, h1, h2 = _project(work, M, nle)
+    a0, a1, a2 = work[_W_ACC], work[_W_ACC + 1], work[_W_ACC + 2]
+    tau[0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
+    tau[1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
+    tau[2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
+    pose[0], pose[1], pose[2] = work[_W_Q], work[_W_Q + 1], work[_W_Q + 2]
+    for k in range(3):
+        if not math.isfinite(tau[k]):
+            return BAD_INPUT
+    return OK
+
+
+def _entry_point(kernel):
+    """The compiled function behind a numba dispatcher with one explicit signature.
+
+    Calling it skips the dispatcher's type resolution (half the call cost here); it does no
+    type checking, so it is used only for arguments this module creates itself.
+    """
+    try:
+        return kernel.overloads[kernel.signatures[0]].entry_point
+    except (AttributeError, IndexError, KeyError):  # another numba: keep the dispatcher
+        return kernel
+
+
+@njit(f"int64({_VEC}, {_VEC}, {_VEC}, {_VEC})", cache=True)
+def forward_kinematics_into(work, q_active, guess, pose):
+    """Write the FK pose for `q_active` from `guess` into `pose`; return a status."""
+    if q_active.shape[0] != 3 or guess.shape[0] != 3 or work.shape[0] != _W_SIZE:
+        return BAD_INPUT
+    for k in range(3):
+        if not (math.isfinite(q_active[k]) and math.isfinite(guess[k])):
+            return BAD_INPUT
+    l1 = work[_G_L1]
+    t0, t1, t2 = q_active[0], q_active[1], q_active[2]
+    x, y, phi, _, _, status = _forward_kinematics(
+        work, l1 * math.cos(t0), l1 * math.sin(t0), l1 * math.cos(t1), l1 * math.sin(t1),
+        l1 * math.cos(t2), l1 * math.sin(t2), guess[0], guess[1], guess[2],
+    )  # fmt: skip
+    pose[0], pose[1], pose[2] = x, y, phi
+    return status
+
+
+# closed-form tree dynamics and the compiled closed loop (used by rrr_pin.fast.loop) ------
+TORQUE_LIMIT, DIVERGED = 5, 6
+"""Extra statuses of the loop kernel (see `fast` for the others)."""
+
+# layout of the inertia vector `dyn`
+_D_M1, _D_LC1, _D_I1, _D_M2, _D_LC2, _D_I2, _D_MP, _D_IP, _D_GX, _D_GY, _D_SIZE = range(11)
+
+
+def inertia_vector(params) -> np.ndarray:
+    """Return the packed masses [kg], COM offsets [m], inertias [kg m^2] and in-plane gravity
+    [m/s^2] the kernels read (layout `_D_*`)."""
+    a, d, p = params.active, params.distal, params.platform
+    return np.array([a.mass, a.length / 2, a.inertia_z, d.mass, d.length / 2, d.inertia_z,
+                     p.mass, p.inertia_z, params.gravity[0], params.gravity[1]])  # fmt: skip
+
+
+@njit(cache=True)
+def _limb_tree(work, dyn, i):
+    """Tree terms of limb i: (M_tt, M_tb, M_bb, nle_t, nle_b) at the q, v in `work`."""
+    l1, l2 = work[_G_L1], work[_G_L2]
+    m1, lc1, i1 = dyn[_D_M1], dyn[_D_LC1], dyn[_D_I1]
+    m2, lc2, i2 = dyn[_D_M2], dyn[_D_LC2], dyn[_D_I2]
+    gx, gy = dyn[_D_GX], dyn[_D_GY]
+    g = _W_LIMBS + 4 * i
+    cx, cy, dx, dy = work[g] / l1, work[g + 1] / l1, work[g + 2] / l2, work[g + 3] / l2
+    cos_b = cx * dx + cy * dy
+    sin_b = cx * dy - cy * dx
+    u, w = work[_W_V + 3 + 2 * i], work[_W_V + 4 + 2 * i]
+    H = m2 * l1 * lc2 * sin_b
+    ge_c = -gx * cy + gy * cx  # g^T E u(theta)
+    ge_d = -gx * dy + gy * dx  # g^T E u(theta + beta)
+    M_bb = i2 + m2 * lc2 * lc2
+    M_tb = M_bb + m2 * l1 * lc2 * cos_b
+    M_tt = i1 + m1 * lc1 * lc1 + M_bb + m2 * (l1 * l1 + 2.0 * l1 * lc2 * cos_b)
+    nle_t = -H * (2.0 * u * w + w * w) - (m1 * lc1 + m2 * l1) * ge_c - m2 * lc2 * ge_d
+    nle_b = H * u * u - m2 * lc2 * ge_d
+    return M_tt, M_tb, M_bb, nle_t, nle_b
+
+
+@njit(cache=True)
+def tree_terms_kernel(work, dyn, M, nle):
+    """Write the closed-form tree M (9, 9) and nle (9,) at the q, v of `work` (tests)."""
+    M[:, :] = 0.0
+    M[0, 0] = M[1, 1] = dyn[_D_MP]
+    M[2, 2] = dyn[_D_IP]
+    nle[0], nle[1], nle[2] = -dyn[_D_MP] * dyn[_D_GX], -dyn[_D_MP] * dyn[_D_GY], 0.0
+    for i in range(3):
+        M_tt, M_tb, M_bb, nle_t, nle_b = _limb_tree(work, dyn, i)
+        t, b = 3 + 2 * i, 4 + 2 * i
+        M[t, t], M[t, b], M[b, t], M[b, b] = M_tt, M_tb, M_tb, M_bb
+        nle[t], nle[b] = nle_t, nle_b
+
+
+@njit(cache=True)
+def _reduced(work, dyn):
+    """Closed-form M_hat (6 entries) and h_hat (3) from the block structure of the tree."""
+    w, z = _W_W, _W_DRIFT
+    mp, ip = dyn[_D_MP], dyn[_D_IP]
+    wx0, wx1, wx2 = work[w], work[w + 1], work[w + 2]
+    wy0, wy1, wy2 = work[w + 3], work[w + 4], work[w + 5]
+    wp0, wp1, wp2 = work[w + 6], work[w + 7], work[w + 8]
+    m00 = mp * (wx0 * wx0 + wy0 * wy0) + ip * wp0 * wp0
+    m01 = mp * (wx0 * wx1 + wy0 * wy1) + ip * wp0 * wp1
+    m02 = mp * (wx0 * wx2 + wy0 * wy2) + ip * wp0 * wp2
+    m11 = mp * (wx1 * wx1 + wy1 * wy1) + ip * wp1 * wp1
+    m12 = mp * (wx1 * wx2 + wy1 * wy2) + ip * wp1 * wp2
+    m22 = mp * (wx2 * wx2 + wy2 * wy2) + ip * wp2 * wp2
+    fx = mp * work[z] - mp * dyn[_D_GX]
+    fy = mp * work[z + 1] - mp * dyn[_D_GY]
+    fp = ip * work[z + 2]
+    h0 = wx0 * fx + wy0 * fy + wp0 * fp
+    h1 = wx1 * fx + wy1 * fy + wp1 * fp
+    h2 = wx2 * fx + wy2 * fy + wp2 * fp
+    for i in range(3):
+        M_tt, M_tb, M_bb, nle_t, nle_b = _limb_tree(work, dyn, i)
+        rb = w + 3 * (4 + 2 * i)  # W row of beta_i
+        b0, b1, b2 = work[rb], work[rb + 1], work[rb + 2]
+        zb = work[z + 4 + 2 * i]
+        ft = M_tb * zb + nle_t  # theta row of M z + nle (z_theta = 0)
+        fb = M_bb * zb + nle_b
+        h0 += b0 * fb
+        h1 += b1 * fb
+        h2 += b2 * fb
+        # theta_i row of W is the unit vector e_i
+        m00 += M_bb * b0 * b0
+        m01 += M_bb * b0 * b1
+        m02 += M_bb * b0 * b2
+        m11 += M_bb * b1 * b1
+        m12 += M_bb * b1 * b2
+        m22 += M_bb * b2 * b2
+        if i == 0:
+            m00 += M_tt + 2.0 * M_tb * b0
+            m01 += M_tb * b1
+            m02 += M_tb * b2
+            h0 += ft
+        elif i == 1:
+            m11 += M_tt + 2.0 * M_tb * b1
+            m01 += M_tb * b0
+            m12 += M_tb * b2
+            h1 += ft
+        else:
+            m22 += M_tt + 2.0 * M_tb * b2
+            m02 += M_tb * b0
+            m12 += M_tb * b1
+            h2 += ft
+    return m00, m01, m02, m11, m12, m22, h0, h1, h2
+
+
+@njit(cache=True)
+def _accel(work, dyn, q0, q1, q2, u0, u1, u2, t0, t1, t2):
+    """Plant q'' (3) under torques t [N m], from the warm-start pose in work; + status."""
+    status = assemble(work, q0, q1, q2, u0, u1, u2, work[_W_Q], work[_W_Q + 1], work[_W_Q + 2])
+    if status != OK:
+        return 0.0, 0.0, 0.0, status
+    m00, m01, m02, m11, m12, m22, h0, h1, h2 = _reduced(work, dyn)
+    a0, a1, a2, det = _solve3(m00, m01, m02, m01, m11, m12, m02, m12, m22,
+                              t0 - h0, t1 - h1, t2 - h2)  # fmt: skip
+    return a0, a1, a2, OK if det != 0.0 else DIVERGED
+
+
+LAW_CTC, LAW_SMC, LAW_NN = 0, 1, 2
+"""Control-law codes of `closed_loop_kernel` (ComputedTorque, HybridSlidingMode,
+NeuralGainTuning); the layout of its `gains` vector per law:
+
+- LAW_CTC: kp (3) [1/s^2], kv (3) [1/s];
+- LAW_SMC: kp, kv, lam (3) [1/s], ks (3) [rad/s^2], psi (3) [rad/s];
+- LAW_NN: kp0, kv0 (the initial gains), mu_p, mu_v, yg, then the update scale (1, or the
+  control period [s] for ``per_second``)."""
+
+
+@njit(cache=True)
+def _law_accel(law, gains, kp, kv, e, de, ddq, j):
+    """Commanded q''_j [rad/s^2] of joint j, with the operations of the numpy `_command`s."""
+    if law == LAW_SMC:
+        s = de + gains[6 + j] * e
+        sat = min(max(s / gains[12 + j], -1.0), 1.0)
+        return ddq + kp * e + kv * de + gains[9 + j] * sat
+    if law == LAW_NN:
+        yg = gains[8]
+        return ddq + (2.0 / yg) * math.tanh(yg * (kp * e + kv * de))
+    return ddq + kp * e + kv * de
+
+
+@njit(f"int64({', '.join([_VEC] * 7)}, int64, {_VEC})", cache=True)
+def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, law, gains):
+    """`assemble_kernel`, then the commanded q'' [rad/s^2] of the law `law` (LAW_*, gains as
+    for `closed_loop_kernel`; CTC: ddq_d + kp (q_d - q_a) + kv (dq_d - dq_a)) into work, for
+    `torque_kernel`. BAD_INPUT for wrong sizes, an unknown law or non-finite references or
+    gains."""
+    if law != LAW_CTC and law != LAW_SMC and law != LAW_NN:
+        return BAD_INPUT
+    size = 15 if law == LAW_SMC else (10 if law == LAW_NN else 6)
+    if gains.shape[0] != size:
+        return BAD_INPUT
+    for k in range(size):
+        if not math.isfinite(gains[k]):
+            return BAD_INPUT
+    for vec in (q_d, dq_d, ddq_d):
+        if vec.shape[0] != 3:
+            return BAD_INPUT
+        for k in range(3):
+            if not math.isfinite(vec[k]):
+                return BAD_INPUT
+    status = assemble_kernel(work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status
+    for k in range(3):
+        work[_W_ACC + k] = _law_accel(law, gains, gains[k], gains[3 + k], q_d[k] - q_active[k],
+                                      dq_d[k] - dq_active[k], ddq_d[k], k)
+    return OK
+
+
+@njit(cache=True)
+def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_ddq,
+                       disturbance, law, gains, settings, out_q, out_dq, out_tau, out_pose,
+                       out_gains):
+    """`simulate.simulate` with zero-order hold, compiled, for the law `law` (LAW_*).
+
+    state: q0 (3), dq0 (3), plant pose (3), model pose (3); gains: see LAW_CTC; settings:
+    dt [s] (RK4 step), substeps, torque limit [N m] (inf for none). out_gains (N, 6) gets
+    the kp, kv each tau was computed with; for LAW_NN gains[:6] ends as the gains after the
+    last update. Returns (status, k): OK and the number of control steps, or the first
+    failing step (the caller reruns the Python loop, which raises the error).
+    """
+    n = ref_q.shape[0]
+    dt, substeps, limit = settings[0], int(settings[1]), settings[2]
+    q0, q1, q2, u0, u1, u2 = state[0], state[1], state[2], state[3], state[4], state[5]
+    kp0, kp1, kp2, kv0, kv1, kv2 = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+    for j in range(3):
+        work_p[_W_Q + j] = state[6 + j]
+        work_m[_W_Q + j] = state[9 + j]
+    for k in range(n):
+        # controller: the model's terms at the measured state, warm-started FK, the law
+        status = assemble(work_m, q0, q1, q2, u0, u1, u2,
+                          work_m[_W_Q], work_m[_W_Q + 1], work_m[_W_Q + 2])  # fmt: skip
+        if status != OK:
+            return status, k
+        m00, m01, m02, m11, m12, m22, h0, h1, h2 = _reduced(work_m, dyn_m)
+        e0, e1, e2 = ref_q[k, 0] - q0, ref_q[k, 1] - q1, ref_q[k, 2] - q2
+        d0, d1, d2 = ref_dq[k, 0] - u0, ref_dq[k, 1] - u1, ref_dq[k, 2] - u2
+        a0 = _law_accel(law, gains, kp0, kv0, e0, d0, ref_ddq[k, 0], 0)
+        a1 = _law_accel(law, gains, kp1, kv1, e1, d1, ref_ddq[k, 1], 1)
+        a2 = _law_accel(law, gains, kp2, kv2, e2, d2, ref_ddq[k, 2], 2)
+        f0 = m00 * a0 + m01 * a1 + m02 * a2 + h0
+        f1 = m01 * a0 + m11 * a1 + m12 * a2 + h1
+        f2 = m02 * a0 + m12 * a1 + m22 * a2 + h2
+        if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2)):
+            return DIVERGED, k
+        out_q[k, 0], out_q[k, 1], out_q[k, 2] = q0, q1, q2
+        out_dq[k, 0], out_dq[k, 1], out_dq[k, 2] = u0, u1, u2
+        out_tau[k, 0], out_tau[k, 1], out_tau[k, 2] = f0, f1, f2
+        out_gains[k, 0], out_gains[k, 1], out_gains[k, 2] = kp0, kp1, kp2
+        out_gains[k, 3], out_gains[k, 4], out_gains[k, 5] = kv0, kv1, kv2
+        if law == LAW_NN:  # NeuralGainTuning.update: the same errors, after tau
+            yg, scale = gains[8], gains[9]
+            sp, sv = scale * gains[6], scale * gains[7]
+            c0 = math.cosh(min(max(yg * (kp0 * e0 + kv0 * d0), -350.0), 350.0))
+            c1 = math.cosh(min(max(yg * (kp1 * e1 + kv1 * d1), -350.0), 350.0))
+            c2 = math.cosh(min(max(yg * (kp2 * e2 + kv2 * d2), -350.0), 350.0))
+            g0, g1, g2 = 1.0 / (c0 * c0), 1.0 / (c1 * c1), 1.0 / (c2 * c2)
+            kp0, kv0 = kp0 + sp * e0 * e0 * g0, kv0 + sv * e0 * d0 * g0
+            kp1, kv1 = kp1 + sp * e1 * e1 * g1, kv1 + sv * e1 * d1 * g1
+            kp2, kv2 = kp2 + sp * e2 * e2 * g2, kv2 + sv * e2 * d2 * g2
+            if not (math.isfinite(kp0 + kp1 + kp2) and math.isfinite(kv0 + kv1 + kv2)):
+                return BAD_INPUT, k
+            gains[0], gains[1], gains[2] = kp0, kp1, kp2
+            gains[3], gains[4], gains[5] = kv0, kv1, kv2
+        # the plant's pose at the control instant (FK warm-started from its last pose)
+        l1 = work_p[_G_L1]
+        x, y, phi, _, _, status = _forward_kinematics(
+            work_p, l1 * math.cos(q0), l1 * math.sin(q0), l1 * math.cos(q1), l1 * math.sin(q1),
+            l1 * math.cos(q2), l1 * math.sin(q2), work_p[_W_Q], work_p[_W_Q + 1],
+            work_p[_W_Q + 2],
+        )  # fmt: skip
+        if status != OK:
+            return status, k
+        work_p[_W_Q], work_p[_W_Q + 1], work_p[_W_Q + 2] = x, y, phi
+        out_pose[k, 0], out_pose[k, 1], out_pose[k, 2] = x, y, phi
+        if max(abs(f0), abs(f1), abs(f2)) > limit:
+            return TORQUE_LIMIT, k
+        if k == n - 1:
+            break
+        t0 = f0 + disturbance[k, 0]
+        t1 = f1 + disturbance[k, 1]
+        t2 = f2 + disturbance[k, 2]
+        for _ in range(substeps):  # RK4 with the torque held, as simulate._rk4
+            k1a, k1b, k1c, s1 = _accel(work_p, dyn_p, q0, q1, q2, u0, u1, u2, t0, t1, t2)
+            h = dt / 2
+            k2a, k2b, k2c, s2 = _accel(work_p, dyn_p, q0 + h * u0, q1 + h * u1, q2 + h * u2,
+                                       u0 + h * k1a, u1 + h * k1b, u2 + h * k1c, t0, t1, t2)
+            v20, v21, v22 = u0 + h * k1a, u1 + h * k1b, u2 + h * k1c
+            k3a, k3b, k3c, s3 = _accel(work_p, dyn_p, q0 + h * v20, q1 + h * v21, q2 + h * v22,
+                                       u0 + h * k2a, u1 + h * k2b, u2 + h * k2c, t0, t1, t2)
+            v30, v31, v32 = u0 + h * k2a, u1 + h * k2b, u2 + h * k2c
+            k4a, k4b, k4c, s4 = _accel(work_p, dyn_p, q0 + dt * v30, q1 + dt * v31,
+                                       q2 + dt * v32, u0 + dt * k3a, u1 + dt * k3b,
+                                       u2 + dt * k3c, t0, t1, t2)  # fmt: skip
+            v40, v41, v42 = u0 + dt * k3a, u1 + dt * k3b, u2 + dt * k3c
+            if s1 != OK or s2 != OK or s3 != OK or s4 != OK:
+                return max(s1, s2, s3, s4), k
+            q0 += dt / 6 * (u0 + 2 * v20 + 2 * v30 + v40)
+            q1 += dt / 6 * (u1 + 2 * v21 + 2 * v31 + v41)
+            q2 += dt / 6 * (u2 + 2 * v22 + 2 * v32 + v42)
+            u0 += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+            u1 += dt / 6 * (k1b + 2 * k2b + 2 * k3b + k4b)
+            u2 += dt / 6 * (k1c + 2 * k2c + 2 * k3c + k4c)
+        if not (math.isfinite(q0 + q1 + q2) and math.isfinite(u0 + u1 + u2)):
+            return DIVERGED, k
+    return OK, n
+
+
+closed_loop_ctc_kernel = closed_loop_kernel
+"""The former name (CTC only); `closed_loop_kernel` with LAW_CTC is that loop."""

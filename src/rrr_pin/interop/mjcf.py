@@ -1,0 +1,197 @@
+"""The mechanism in other formats: MJCF (MuJoCo) with its loops closed.
+
+The MJCF is the same tree as the URDF (`rrr_pin.model.urdf`), with the same body, joint and frame
+names, and the three loop closures written as MuJoCo equality constraints between two sites::
+
+    <connect name="closure_1" site1="tip_1" site2="vertex_1"/>
+
+Site pairs are used rather than ``body1``/``anchor`` because MuJoCo computes the second
+point of a body-anchor connect from the configuration ``qpos0`` (all zeros here, where the
+loops are open); two sites are exact in every configuration. MuJoCo's own URDF import cannot
+do this: it merges the fixed-joint frames ``tip_i`` and ``vertex_i`` into their parents, so
+nothing is left to connect.
+
+Choices made for the physics to match the reduced dynamics of `rrr_pin.model.dynamics`:
+
+- every chain hangs from one body ``base`` (no joint, welded to the world), so that
+  Pinocchio's MJCF parser, which reads only the first body of ``<worldbody>``, sees the
+  whole mechanism;
+- contacts are disabled (the links overlap in the plane by design);
+- the constraints are stiff: ``solref = EQUALITY_SOLREF``, ``solimp = EQUALITY_SOLIMP``.
+  MuJoCo constraints stay soft, so accelerations agree with ours to about 1e-4 relative;
+- no joint damping, armature or limits; a motor with unit gear on each actuated joint
+  ``theta_i`` (ctrl = torque [N m]);
+- the base and the two massless intermediate bodies of the planar platform chain get a
+  negligible mass, MJCF_FILLER_FRACTION of the smallest link mass, and a small inertia
+  MJCF_FILLER_INERTIA: MuJoCo requires both of moving bodies, Pinocchio's parser of every
+  body. The inertia never enters the dynamics (the base is welded, the two bodies only
+  translate). MuJoCo refuses masses and inertias below 1e-15 and loses precision on
+  coordinates near 1e9 m, hence MJCF_RANGES.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..conventions import PLATFORM_VERTEX_ANGLES
+from ..errors import InvalidInput, RrrPinError
+from ..model.params import RobotParams
+from ..model.urdf import LINK_THICKNESS, LINK_WIDTH
+
+EQUALITY_SOLREF = (0.002, 1.0)
+"""MuJoCo solref of the closures: (time constant [s], damping ratio)."""
+EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+"""MuJoCo solimp of the closures: (d0, dwidth, width [m], midpoint, power)."""
+MJCF_TIMESTEP = 2.5e-4
+"""Integration step written into the MJCF [s], well below the closure time constant."""
+MJCF_FILLER_FRACTION = 1e-9
+"""Mass of the base and of the two bodies carrying only platform_x and platform_y, as a
+fraction of the smallest link mass."""
+MJCF_FILLER_INERTIA = 1e-12
+"""Inertia of those bodies [kg m^2]; they do not rotate, so it has no effect."""
+MJCF_RANGES = {"length": (1e-3, 1e3), "mass": (1e-5, 1e6), "inertia_z": (1e-12, 1e6)}
+"""Ranges [m], [kg], [kg m^2] of the parameters that MuJoCo simulates reliably."""
+
+ACTIVE_JOINTS = ("theta_1", "theta_2", "theta_3")
+"""Names of the actuated joints, in the order of q_active."""
+
+
+class MujocoError(RrrPinError, RuntimeError):
+    """MuJoCo rejected the model, or the simulation became unstable.
+
+    Attributes:
+        detail: what MuJoCo reported.
+    """
+
+    def __init__(self, detail: str):
+        self.detail = detail
+        super().__init__(f"MuJoCo: {detail}")
+
+
+def _v(*values: float) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+def _inertial(mass: float, inertia_z: float, com_x: float) -> str:
+    # Out-of-plane inertias equal to I_z, as in the URDF: positive definite, triangle-valid.
+    return (
+        f'<inertial pos="{_v(com_x, 0, 0)}" mass="{_v(mass)}" '
+        f'diaginertia="{_v(inertia_z, inertia_z, inertia_z)}"/>'
+    )
+
+
+def _link_geom(kind: str, length: float, z: float) -> str:
+    half = _v(length / 2, LINK_WIDTH / 2, LINK_THICKNESS / 2)
+    return (
+        f'<geom type="box" size="{half}" pos="{_v(length / 2, 0, z)}" '
+        f'material="{kind}" mass="0"/>'
+    )
+
+
+def _limb(i: int, params: RobotParams, anchor_xy, indent: str) -> list[str]:
+    l1, l2, t = params.active.length, params.distal.length, LINK_THICKNESS
+    a, d = params.active, params.distal
+    n = "\n"
+    return [
+        f'{indent}<body name="active_{i}" pos="{_v(anchor_xy[0], anchor_xy[1], 0)}">{n}',
+        f'{indent}  <joint name="theta_{i}" type="hinge" axis="0 0 1"/>{n}',
+        f"{indent}  {_inertial(a.mass, a.inertia_z, l1 / 2)}{n}",
+        f"{indent}  {_link_geom('active', l1, 0.0)}{n}",
+        f'{indent}  <body name="distal_{i}" pos="{_v(l1, 0, 0)}">{n}',
+        f'{indent}    <joint name="beta_{i}" type="hinge" axis="0 0 1"/>{n}',
+        f"{indent}    {_inertial(d.mass, d.inertia_z, l2 / 2)}{n}",
+        f"{indent}    {_link_geom('distal', l2, t)}{n}",
+        f'{indent}    <site name="tip_{i}" pos="{_v(l2, 0, 0)}" size="0.004"/>{n}',
+        f"{indent}  </body>{n}",
+        f"{indent}</body>{n}",
+    ]
+
+
+def _check_ranges(params: RobotParams, bodies) -> None:
+    lengths = (params.base_side, params.active.length, params.distal.length,
+               params.platform.circumradius)
+    for kind, values in (("length", lengths), ("mass", [b.mass for b in bodies]),
+                         ("inertia_z", [b.inertia_z for b in bodies])):
+        lo, hi = MJCF_RANGES[kind]
+        if not all(lo <= v <= hi for v in values):
+            raise InvalidInput(f"params {kind}", values,
+                               f"values in [{lo:g}, {hi:g}] for a reliable MuJoCo model")
+
+
+def mjcf_string(params: RobotParams) -> str:
+    """Return the MJCF text (MuJoCo XML) of the manipulator of `params`, loops closed."""
+    if not isinstance(params, RobotParams):
+        raise InvalidInput("params", params, "a RobotParams")
+    bodies = (params.active, params.distal, params.platform)
+    _check_ranges(params, bodies)
+    p, t = params.platform, LINK_THICKNESS
+    filler_mass = MJCF_FILLER_FRACTION * min(b.mass for b in bodies)
+    filler_inertia = _v(*[MJCF_FILLER_INERTIA] * 3)
+    filler = f'<inertial pos="0 0 0" mass="{_v(filler_mass)}" diaginertia="{filler_inertia}"/>'
+    solref, solimp = _v(*EQUALITY_SOLREF), _v(*EQUALITY_SOLIMP)
+    out = [
+        f"<!-- 3-RRR planar parallel manipulator, profile {params.name!r}; generated by "
+        "rrr_pin.interop.mjcf from its parameters: do not edit. -->\n",
+        f'<mujoco model="rrr_{params.name}">\n',
+        '  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>\n',
+        f'  <option timestep="{_v(MJCF_TIMESTEP)}" gravity="{_v(*params.gravity)}">\n',
+        '    <flag contact="disable"/>\n  </option>\n',
+        "  <default>\n",
+        '    <geom contype="0" conaffinity="0"/>\n',
+        '    <joint damping="0" armature="0"/>\n',
+        f'    <equality solref="{solref}" solimp="{solimp}"/>\n',
+        "  </default>\n",
+        "  <asset>\n",
+        '    <material name="base" rgba="0.35 0.35 0.38 1"/>\n',
+        '    <material name="active" rgba="0.85 0.33 0.10 1"/>\n',
+        '    <material name="distal" rgba="0.00 0.45 0.74 1"/>\n',
+        '    <material name="platform" rgba="0.47 0.67 0.19 1"/>\n',
+        "  </asset>\n",
+        "  <worldbody>\n",
+        '    <body name="base">\n',
+        f"      {filler}\n",
+    ]
+    for ax, ay in params.base_joints:
+        out.append(
+            f'      <geom type="cylinder" size="{_v(LINK_WIDTH, t / 2)}" '
+            f'pos="{_v(ax, ay, -t)}" material="base" mass="0"/>\n'
+        )
+    for i, anchor in enumerate(params.base_joints, start=1):
+        out += _limb(i, params, anchor, "      ")
+    out += [
+        '      <body name="platform_x_link">\n',
+        '        <joint name="platform_x" type="slide" axis="1 0 0"/>\n',
+        f"        {filler}\n",
+        '        <body name="platform_y_link">\n',
+        '          <joint name="platform_y" type="slide" axis="0 1 0"/>\n',
+        f"          {filler}\n",
+        '          <body name="platform">\n',
+        '            <joint name="platform_phi" type="hinge" axis="0 0 1"/>\n',
+        f"            {_inertial(p.mass, p.inertia_z, 0.0)}\n",
+        f'            <geom type="cylinder" size="{_v(p.circumradius / 2, t / 2)}" '
+        f'pos="{_v(0, 0, 2 * t)}" material="platform" mass="0"/>\n',
+    ]
+    for i, a in enumerate(PLATFORM_VERTEX_ANGLES, start=1):
+        xyz = _v(p.circumradius * math.cos(a), p.circumradius * math.sin(a), 0)
+        out.append(f'            <site name="vertex_{i}" pos="{xyz}" size="0.004"/>\n')
+    out += [
+        "          </body>\n        </body>\n      </body>\n",
+        "    </body>\n  </worldbody>\n",
+        "  <equality>\n",
+    ]
+    out += [
+        f'    <connect name="closure_{i}" site1="tip_{i}" site2="vertex_{i}"/>\n'
+        for i in (1, 2, 3)
+    ]
+    out += ["  </equality>\n", "  <actuator>\n"]
+    out += [f'    <motor name="{j}" joint="{j}" gear="1"/>\n' for j in ACTIVE_JOINTS]
+    out += ["  </actuator>\n", "</mujoco>\n"]
+    return "".join(out)
+
+
+def write_mjcf(params: RobotParams, path: str | Path) -> Path:
+    """Write the MJCF of `params` to `path` and return the path."""
+    path = Path(path)
+    path.write_text(mjcf_string(params))
+    return path

@@ -1,0 +1,23 @@
+"""The mechanism: parameters, URDF, kinematics, loop closures, reduced dynamics, `Robot`."""
+
+from .closure import ClosureSystem
+from .dynamics import ReducedDynamics
+from .kinematics import SingularityMeasure
+from .params import PROFILES, LinkParams, PlatformParams, RobotParams, profile
+from .robot import Robot
+from .urdf import LoopClosure, read_closures, urdf_string
+
+__all__ = [
+    "PROFILES",
+    "ClosureSystem",
+    "LinkParams",
+    "LoopClosure",
+    "PlatformParams",
+    "ReducedDynamics",
+    "Robot",
+    "RobotParams",
+    "SingularityMeasure",
+    "profile",
+    "read_closures",
+    "urdf_string",
+]

@@ -1,0 +1,302 @@
+"""Geometry, inertia and working mode of a 3-RRR planar parallel manipulator.
+
+Defaults are Table 1 of the source paper. The conventions (base triangle, vertex angles, the
+meaning of the working mode) are those of DESIGN.md:
+
+- base joints A1 = (0, 0), A2 = (s, 0), A3 = (s/2, s sqrt(3)/2) for a base side s [m];
+- platform vertex i at P + R(phi) r (cos a_i, sin a_i), a = (210, 330, 90) deg, r the
+  circumradius [m];
+- working mode +1 for limb i: the passive elbow angle beta_i lies in (0, pi); -1: in (-pi, 0).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from numbers import Real
+from pathlib import Path
+
+import numpy as np
+
+_NAME = re.compile(r"[A-Za-z0-9_.+%-]+")
+"""Characters allowed in `RobotParams.name`."""
+
+
+def _check_positive(owner: str, name: str, value: float, upper: float = math.inf) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise ValueError(f"{owner}.{name} must be a number, got {value!r}")
+    if not (0.0 < value < upper) or not math.isfinite(value):
+        bound = "" if upper == math.inf else f" and below {upper:g}"
+        raise ValueError(f"{owner}.{name} must be finite, positive{bound}; got {value!r}")
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """A straight link of a limb, modelled as a uniform rod.
+
+    Attributes:
+        length: joint-to-joint length [m].
+        mass: mass [kg], centre of mass at mid-link.
+        inertia_z: moment of inertia about the normal to the plane through the centre of
+            mass [kg m^2].
+    """
+
+    length: float
+    mass: float
+    inertia_z: float
+
+    def __post_init__(self):
+        for name in ("length", "mass", "inertia_z"):
+            _check_positive("link", name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class PlatformParams:
+    """The moving platform, an equilateral triangle.
+
+    Attributes:
+        circumradius: distance from the centre P to each vertex B_i [m].
+        mass: mass [kg], centre of mass at P.
+        inertia_z: moment of inertia about the normal through P [kg m^2].
+    """
+
+    circumradius: float
+    mass: float
+    inertia_z: float
+
+    def __post_init__(self):
+        for name in ("circumradius", "mass", "inertia_z"):
+            _check_positive("platform", name, getattr(self, name))
+
+
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Everything that defines one 3-RRR manipulator.
+
+    Attributes:
+        base_side: side of the equilateral base triangle A1 A2 A3 [m].
+        active: the three actuated (proximal) links, l_i1.
+        distal: the three passive (distal) links, l_i2.
+        platform: the moving platform.
+        working_mode: per limb, +1 for beta_i in (0, pi), -1 for beta_i in (-pi, 0).
+        gravity: gravity vector in the world frame [m/s^2]; the plane of motion is XY, so
+            the default (0, 0, -9.81) exerts no joint torque.
+        name: a label for reports.
+    """
+
+    base_side: float = 0.5
+    active: LinkParams = field(default_factory=lambda: LinkParams(0.25, 0.468, 2.438e-3))
+    distal: LinkParams = field(default_factory=lambda: LinkParams(0.1667, 0.312, 0.722e-3))
+    platform: PlatformParams = field(
+        default_factory=lambda: PlatformParams(0.125, 0.234, 1.8281e-3)
+    )
+    working_mode: tuple[int, int, int] = (1, 1, 1)
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    name: str = "paper"
+
+    def __post_init__(self):
+        name = self.name
+        # the name goes into the URDF (an XML comment and attributes): keep it to characters
+        # that need no escaping there, and no "--", which would end the comment
+        if not (isinstance(name, str) and 0 < len(name) <= 64 and _NAME.fullmatch(name)
+                and "--" not in name):
+            raise ValueError(f"params.name must be 1 to 64 characters from [A-Za-z0-9_.+%-] "
+                             f"(letters, digits, '_', '.', '+', '%', '-'), without '--'; "
+                             f"got {self.name!r}")
+        _check_positive("params", "base_side", self.base_side)
+        for name, kind in (
+            ("active", LinkParams),
+            ("distal", LinkParams),
+            ("platform", PlatformParams),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"params.{name} must be a {kind.__name__}")
+        mode = _tuple_or_empty(self.working_mode)
+        if len(mode) != 3 or any(
+            not isinstance(m, Real) or isinstance(m, bool) or m not in (-1, 1) for m in mode
+        ):
+            raise ValueError(
+                "params.working_mode must be three values, each +1 or -1; "
+                f"got {self.working_mode!r}"
+            )
+        object.__setattr__(self, "working_mode", tuple(int(m) for m in mode))
+        gravity = _tuple_or_empty(self.gravity)
+        if len(gravity) != 3 or not all(
+            isinstance(g, (int, float)) and math.isfinite(g) for g in gravity
+        ):
+            raise ValueError(
+                f"params.gravity must be three finite numbers [m/s^2]; got {gravity!r}"
+            )
+        object.__setattr__(self, "gravity", tuple(float(g) for g in gravity))
+        if self.platform.circumradius * math.sqrt(3) >= self.base_side:
+            raise ValueError(
+                f"params.platform.circumradius must be below base_side/sqrt(3) = "
+                f"{self.base_side / math.sqrt(3):.4g} m (platform smaller than base); got "
+                f"{self.platform.circumradius!r}"
+            )
+
+    @property
+    def reach(self) -> tuple[float, float]:
+        """Interval of distances |A_i B_i| a limb can span: (|l1 - l2|, l1 + l2) [m]."""
+        l1, l2 = self.active.length, self.distal.length
+        return abs(l1 - l2), l1 + l2
+
+    @property
+    def base_joints(self) -> np.ndarray:
+        """Positions A_i of the actuated joints in the world frame, shape (3, 2) [m]."""
+        s = self.base_side
+        return np.array([[0.0, 0.0], [s, 0.0], [0.5 * s, 0.5 * math.sqrt(3) * s]])
+
+    @property
+    def nominal_pose(self) -> np.ndarray:
+        """Default assembly hint: the paper's circle centre scaled with the base (x, y, phi)."""
+        k = self.base_side / 0.5
+        return np.array([0.21 * k, 0.21 * k, 0.0])
+
+    def scaled(self, factor: float, name: str | None = None) -> RobotParams:
+        """Return a geometrically similar robot (same material): lengths x factor,
+        masses x factor^3, inertias x factor^5."""
+        _check_positive("scaled", "factor", factor, upper=1e3)
+        s, m, i = factor, factor**3, factor**5
+
+        def link(p):
+            return replace(p, length=p.length * s, mass=p.mass * m, inertia_z=p.inertia_z * i)
+
+        return replace(
+            self,
+            base_side=self.base_side * s,
+            active=link(self.active),
+            distal=link(self.distal),
+            platform=replace(
+                self.platform,
+                circumradius=self.platform.circumradius * s,
+                mass=self.platform.mass * m,
+                inertia_z=self.platform.inertia_z * i,
+            ),
+            name=name or f"{self.name}x{factor:g}",
+        )
+
+    def with_inertia_error(self, fraction: float, name: str | None = None) -> RobotParams:
+        """Return the same geometry with every mass and inertia multiplied by (1 + fraction)."""
+        if not isinstance(fraction, Real) or not math.isfinite(fraction) or fraction <= -1:
+            raise ValueError(f"inertia error fraction must be finite and > -1; got {fraction!r}")
+        k = 1.0 + fraction
+
+        def body(p):
+            return replace(p, mass=p.mass * k, inertia_z=p.inertia_z * k)
+
+        return replace(
+            self,
+            active=body(self.active),
+            distal=body(self.distal),
+            platform=body(self.platform),
+            name=name or f"{self.name}{fraction:+.0%}",
+        )
+
+    def to_dict(self) -> dict:
+        """Return a plain nested dict (TOML/JSON friendly)."""
+        data = asdict(self)
+        data["working_mode"] = list(self.working_mode)
+        data["gravity"] = list(self.gravity)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RobotParams:
+        """Build from a nested dict as written by `to_dict`; unknown keys are an error."""
+        if not isinstance(data, dict):
+            raise ValueError(f"params must be a table/object, got {type(data).__name__}")
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown params field(s) {sorted(unknown)}; allowed: {sorted(known)}")
+        kwargs = dict(data)
+        for name, kind in (
+            ("active", LinkParams),
+            ("distal", LinkParams),
+            ("platform", PlatformParams),
+        ):
+            if name in kwargs:
+                kwargs[name] = _sub(kind, name, kwargs[name])
+        for name in ("working_mode", "gravity"):
+            if name in kwargs:
+                if not isinstance(kwargs[name], (list, tuple)):
+                    raise ValueError(f"params.{name} must be a list, got {kwargs[name]!r}")
+                kwargs[name] = tuple(kwargs[name])
+        return cls(**kwargs)
+
+    def save(self, path: str | Path) -> None:
+        """Write to `path`, as TOML (.toml) or JSON (.json)."""
+        path = Path(path)
+        if path.suffix == ".toml":
+            import tomli_w
+
+            path.write_text(tomli_w.dumps(self.to_dict()))
+        elif path.suffix == ".json":
+            path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        else:
+            raise ValueError(f"params file must end in .toml or .json, got {path.name!r}")
+
+    @classmethod
+    def load(cls, path: str | Path) -> RobotParams:
+        """Read a file written by `save` (TOML or JSON, by extension)."""
+        path = Path(path)
+        try:
+            if path.suffix == ".toml":
+                data = tomllib.loads(path.read_text())
+            elif path.suffix == ".json":
+                data = json.loads(path.read_text())
+            else:
+                raise ValueError(f"params file must end in .toml or .json, got {path.name!r}")
+        except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{path}: not a valid params file: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except TypeError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+
+
+def _tuple_or_empty(value) -> tuple:
+    """Return tuple(value), or () when value is not iterable (then validation rejects it)."""
+    try:
+        return tuple(value)
+    except TypeError:
+        return ()
+
+
+def _sub(kind, name: str, value):
+    if isinstance(value, kind):
+        return value
+    if not isinstance(value, dict):
+        raise ValueError(f"params.{name} must be a table with {[f.name for f in fields(kind)]}")
+    allowed = {f.name for f in fields(kind)}
+    if set(value) != allowed:
+        raise ValueError(
+            f"params.{name} needs exactly the fields {sorted(allowed)}; got {sorted(value)}"
+        )
+    try:
+        return kind(**value)
+    except ValueError as exc:
+        raise ValueError(f"params.{name}: {exc}") from None
+
+
+PROFILES = ("paper", "prototype")
+
+
+def profile(name: str) -> RobotParams:
+    """Return a named parameter set.
+
+    - ``paper``: Table 1 of the source paper.
+    - ``prototype``: the desk prototype of the servo experiment, Table 1 scaled by 0.7
+      (geometric similarity: lengths x 0.7, masses x 0.7^3, inertias x 0.7^5), so that the
+      line P1 (0.175, 0.101) -> P2 (0.215, 0.101) m is inside its workspace.
+    """
+    if name == "paper":
+        return RobotParams()
+    if name == "prototype":
+        return RobotParams().scaled(0.7, name="prototype")
+    raise ValueError(f"unknown profile {name!r}; allowed: {', '.join(PROFILES)}")

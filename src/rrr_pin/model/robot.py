@@ -1,0 +1,249 @@
+"""`Robot`: parameters, the Pinocchio model of the URDF, kinematics and reduced dynamics.
+
+Every method that works from actuated angles takes an optional `pose` [m, m, rad]: a hint
+of the assembly mode, used as the warm start of the forward kinematics (default: the
+nominal pose). An already assembled pose costs no Newton iteration.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from types import SimpleNamespace
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InvalidInput, RrrPinError, SingularConfiguration, as_vector
+from . import kinematics
+from .closure import ClosureSystem
+from .dynamics import ReducedDynamics
+from .params import RobotParams, profile
+from .urdf import read_closures, urdf_string
+
+
+class Robot:
+    """A 3-RRR manipulator: `Robot(params)` or `Robot.from_profile("paper")`.
+
+    Attributes:
+        params: the `RobotParams`.
+        urdf: the generated URDF text.
+        model, data: Pinocchio model of the open tree (9 joints) and its data.
+        visual_model, collision_model: Pinocchio geometry models of the URDF shapes.
+        idx_active, idx_passive, idx_pose: configuration indices of theta_i, beta_i and
+            (x, y, phi) in Pinocchio's order.
+    """
+
+    def __init__(self, params: RobotParams | None = None):
+        self.params = RobotParams() if params is None else params
+        if not isinstance(self.params, RobotParams):
+            raise TypeError(f"Robot needs RobotParams, got {type(self.params).__name__}")
+        self.urdf = urdf_string(self.params)
+        self.model = pin.buildModelFromXML(self.urdf)
+        self.model.gravity.linear = np.array(self.params.gravity)
+        self.data = self.model.createData()
+        self.visual_model = pin.buildGeomFromUrdfString(
+            self.model, self.urdf, pin.GeometryType.VISUAL
+        )
+        self.collision_model = pin.buildGeomFromUrdfString(
+            self.model, self.urdf, pin.GeometryType.COLLISION
+        )
+
+        def index(name):
+            return self.model.joints[self.model.getJointId(name)].idx_q
+
+        self.idx_active = np.array([index(f"theta_{i}") for i in (1, 2, 3)])
+        self.idx_passive = np.array([index(f"beta_{i}") for i in (1, 2, 3)])
+        self.idx_pose = np.array([index(n) for n in ("platform_x", "platform_y", "platform_phi")])
+        closures = read_closures(self.urdf)
+        self.closures = ClosureSystem(self.model, closures, self.idx_active)
+        self.pose_closures = ClosureSystem(self.model, closures, self.idx_pose)
+        self.dynamics = ReducedDynamics(self.closures)
+        self._fast = None  # compiled fast path (rrr_pin.fast.kernels), built on the first call
+
+    @classmethod
+    def from_profile(cls, name: str) -> Robot:
+        """Return the robot of a named profile ("paper" or "prototype")."""
+        return cls(profile(name))
+
+    def __repr__(self) -> str:
+        return f"Robot(profile={self.params.name!r}, nq={self.model.nq})"
+
+    # kinematics -------------------------------------------------------------------------
+    def inverse_kinematics(self, pose) -> np.ndarray:
+        """Return actuated angles (3,) [rad] for `pose` in the parameters' working mode."""
+        return kinematics.inverse_kinematics(self.params, pose)
+
+    def forward_kinematics(self, q_active, guess=None, reference=False) -> np.ndarray:
+        """Return the pose (3,) [m, m, rad] for `q_active` [rad], nearest the `guess` pose.
+
+        `reference=True` runs the readable numpy Newton (`kinematics.forward_kinematics`)
+        instead of the compiled one (`rrr_pin.fast.kernels`); they agree to machine precision.
+        """
+        if not reference:
+            return self._fast_path().forward_kinematics(q_active, guess)
+        return kinematics.forward_kinematics(self.params, q_active, guess)
+
+    def _fast_path(self):
+        if self._fast is None:
+            try:
+                from ..fast.terms import FastTerms
+
+                self._fast = FastTerms(self)
+            except (ImportError, RrrPinError):
+                # numba missing, or a model the kernels do not fit (another joint order):
+                # keep the reference path
+                self._fast = SimpleNamespace(
+                    terms=partial(self.terms, reference=True),
+                    forward_kinematics=partial(self.forward_kinematics, reference=True),
+                )
+        return self._fast
+
+    def configuration(self, q_active, pose=None, reference=False) -> np.ndarray:
+        """Return the assembled Pinocchio configuration q (9,) [rad, m] for `q_active` [rad].
+
+        Args:
+            q_active: actuated angles theta (3,) [rad].
+            pose: assembly-mode hint and FK warm start (x, y, phi) [m, m, rad].
+            reference: True runs the numpy forward kinematics (no compiled code).
+        """
+        q_active = as_vector("q_active", q_active, 3)
+        pose = self.forward_kinematics(q_active, pose, reference=reference)
+        q = np.zeros(self.model.nq)
+        q[self.idx_active] = q_active
+        q[self.idx_passive] = kinematics.passive_angles(self.params, q_active, pose)
+        q[self.idx_pose] = pose
+        return q
+
+    def pose_of(self, q: np.ndarray) -> np.ndarray:
+        """Return the pose (x, y, phi) [m, m, rad] stored in a full configuration q (9,)."""
+        return np.array(q)[self.idx_pose]
+
+    def singularity(self, q_active, pose=None) -> kinematics.SingularityMeasure:
+        """Return the serial and parallel singularity measures at `q_active`."""
+        pose = self.forward_kinematics(q_active, pose)
+        return kinematics.singularity_measure(self.params, q_active, pose)
+
+    def velocity(self, q_active, dq_active, pose=None) -> np.ndarray:
+        """Return the full joint velocity q-dot = W dq_active (9,) [rad/s, m/s] for the
+        actuated rates `dq_active` [rad/s] at `q_active` [rad].
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity (W is unbounded).
+        """
+        q, dq_active = self._state(q_active, dq_active, pose)
+        return self.closures.projection(q) @ dq_active
+
+    def pose_velocity(self, q_active, dq_active, pose=None) -> np.ndarray:
+        """Return the platform velocity (x-dot, y-dot, phi-dot) [m/s, m/s, rad/s]."""
+        return self.velocity(q_active, dq_active, pose)[self.idx_pose]
+
+    def joint_motion(self, pose, pose_velocity, pose_acceleration):
+        """Return (q_a, dq_a, ddq_a) [rad, rad/s, rad/s^2] of a platform motion.
+
+        Uses the closures with the pose as independent coordinates: q-dot = W_X X-dot and
+        q-ddot = W_X X-ddot + W-dot_X X-dot.
+
+        Raises:
+            UnreachablePose: from the inverse kinematics.
+            SingularConfiguration: a serial singularity (the actuated rates are unbounded).
+        """
+        pose = as_vector("pose", pose, 3)
+        dpose = as_vector("pose_velocity", pose_velocity, 3)
+        ddpose = as_vector("pose_acceleration", pose_acceleration, 3)
+        q_active = self.inverse_kinematics(pose)
+        measure = kinematics.singularity_measure(self.params, q_active, pose)
+        if measure.serial < measure.threshold:
+            raise SingularConfiguration(
+                "serial",
+                measure.serial,
+                measure.threshold,
+                q_active,
+                f" (pose {np.round(pose, 6)})",
+            )
+        q = self.configuration(q_active, pose)
+        W, _, drift = self.pose_closures.projection_and_drift(q, dpose)
+        dq_active, ddq_active = (W @ dpose)[self.idx_active], (W @ ddpose + drift)[self.idx_active]
+        if not np.isfinite(dq_active.sum() + ddq_active.sum()):
+            raise InvalidInput("pose_velocity and pose_acceleration", (dpose, ddpose),
+                               "magnitudes small enough for finite joint rates")
+        return q_active, dq_active, ddq_active
+
+    # dynamics ---------------------------------------------------------------------------
+    def _state(self, q_active, dq_active, pose, reference=False):
+        """The assembled q (9,) and dq_active (3,), checked against a parallel singularity."""
+        q = self.configuration(q_active, pose, reference=reference)
+        dq_active = as_vector("dq_active", dq_active, 3)
+        self._check_parallel(q[self.idx_active], q)
+        return q, dq_active
+
+    def _check_parallel(self, q_active, q):
+        measure = kinematics.singularity_measure(self.params, q_active, self.pose_of(q))
+        if measure.parallel < measure.threshold:
+            raise SingularConfiguration("parallel", measure.parallel, measure.threshold, q_active)
+
+    def terms(self, q_active, dq_active, pose=None, reference=False):
+        """Return (M_hat (3, 3) [kg m^2], h_hat (3,) [N m], assembled pose (3,)).
+
+        `reference=True` runs the readable pure-Python path (`closure`, `dynamics`) instead
+        of the compiled fast path (`rrr_pin.fast.kernels`: FK, W and W^T M W in numba kernels,
+        Pinocchio CRBA and RNEA); they agree to machine precision.
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity.
+        """
+        if not reference:
+            # the fast path raises InvalidInput itself when h_hat overflows (huge rates)
+            return self._fast_path().terms(q_active, dq_active, pose)
+        q, dq_active = self._state(q_active, dq_active, pose, reference=True)
+        M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
+        return M_hat, h_hat, self.pose_of(q)
+
+    def mass_matrix(self, q_active, pose=None) -> np.ndarray:
+        """Return M_hat = W^T M W (3, 3) [kg m^2]."""
+        return self.terms(q_active, np.zeros(3), pose)[0]
+
+    def bias(self, q_active, dq_active, pose=None) -> np.ndarray:
+        """Return h_hat = C_hat dq_active + N_hat (3,) [N m]."""
+        return self.terms(q_active, dq_active, pose)[1]
+
+    def coriolis_matrix(self, q_active, dq_active, pose=None) -> np.ndarray:
+        """Return C_hat (3, 3) [N m s], with M_hat-dot - 2 C_hat skew-symmetric.
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity.
+        """
+        q, dq_active = self._state(q_active, dq_active, pose)
+        return self.dynamics.coriolis_matrix(q, dq_active)
+
+    def gravity_torque(self, q_active, pose=None) -> np.ndarray:
+        """Return N_hat (3,) [N m]; zero in the default horizontal mounting.
+
+        Raises:
+            SingularConfiguration: at or near a parallel singularity.
+        """
+        return self.dynamics.gravity(self._state(q_active, np.zeros(3), pose)[0])
+
+    def forward_dynamics(self, q_active, dq_active, tau, pose=None) -> np.ndarray:
+        """Return ddq_active (3,) [rad/s^2] under actuator torques `tau` [N m]."""
+        M_hat, h_hat, _ = self.terms(q_active, dq_active, pose)
+        ddq_active = np.linalg.solve(M_hat, as_vector("tau", tau, 3) - h_hat)
+        if not np.isfinite(ddq_active.sum()):
+            raise InvalidInput("tau", tau, "torques small enough for finite accelerations")
+        return ddq_active
+
+    def inverse_dynamics(self, q_active, dq_active, ddq_active, pose=None) -> np.ndarray:
+        """Return the actuator torques (3,) [N m] that produce `ddq_active` [rad/s^2]."""
+        M_hat, h_hat, _ = self.terms(q_active, dq_active, pose)
+        tau = M_hat @ as_vector("ddq_active", ddq_active, 3) + h_hat
+        if not np.isfinite(tau.sum()):
+            raise InvalidInput("ddq_active", ddq_active, "accelerations small enough for finite "
+                               "torques")
+        return tau
+
+    def kinetic_energy(self, q_active, dq_active, pose=None) -> float:
+        """Return the kinetic energy 1/2 dq^T M_hat dq [J]."""
+        dq_active = as_vector("dq_active", dq_active, 3)
+        energy = 0.5 * float(dq_active @ self.mass_matrix(q_active, pose) @ dq_active)
+        if not np.isfinite(energy):
+            raise InvalidInput("dq_active", dq_active, "rates small enough for a finite energy")
+        return energy

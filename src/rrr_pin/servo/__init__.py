@@ -1,0 +1,18 @@
+"""Hobby servos mirroring the motion: protocol, serial link, calibration, mirroring, emulator."""
+
+from .calibration import DEFAULT_CALIBRATION, Calibration, ServoCalibration
+from .emulator import ServoEmulator
+from .link import ServoLink
+from .mirror import mirror, plan_mirroring
+from .protocol import ServoError
+
+__all__ = [
+    "DEFAULT_CALIBRATION",
+    "Calibration",
+    "ServoCalibration",
+    "ServoEmulator",
+    "ServoError",
+    "ServoLink",
+    "mirror",
+    "plan_mirroring",
+]

@@ -1,0 +1,251 @@
+"""Mirroring: stream a trajectory's joint references to the servos at a fixed rate.
+
+`plan_mirroring` samples the trajectory, runs the IK and converts every sample to pulse
+widths, so every joint-limit, servo-range and speed problem is found before the first byte
+is sent. `mirror` then sends the samples one per period (one command in flight), optionally
+shows the same sample in the Meshcat viewer, and logs commanded vs acknowledged values.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInput
+from ..sim import trajectory as trajectories
+from .calibration import Calibration
+from .protocol import Reply, format_command
+
+LOG_COLUMNS = (
+    ["sample", "time_s", "sent_s"]
+    + [f"theta_cmd_deg_{i}" for i in (1, 2, 3)] + [f"pulse_cmd_us_{i}" for i in (1, 2, 3)]
+    + [f"pulse_ack_us_{i}" for i in (1, 2, 3)] + [f"theta_ack_deg_{i}" for i in (1, 2, 3)]
+    + [f"output_us_{i}" for i in (1, 2, 3)] + [f"theta_output_deg_{i}" for i in (1, 2, 3)]
+)
+"""Columns of the mirroring log (CSV): commanded, acknowledged (echoed target) and the
+board's present rate-limited output, each as pulse [us] and joint angle [deg]."""
+
+
+@dataclass(frozen=True)
+class MirrorPlan:
+    """The samples to stream.
+
+    Attributes:
+        time: trajectory time of each sample (N,) [s]. q_active: IK (N, 3) [rad].
+        pulses_us: pulse widths (N, 3) [us]. rate_hz: samples per second [Hz].
+        speed_deg_s: the board's rate limit [deg/s]. calibration: the servo calibration.
+        peak_speed_deg_s: the fastest joint speed of the trajectory, per limb (3,) [deg/s].
+    """
+
+    time: np.ndarray
+    q_active: np.ndarray
+    pulses_us: np.ndarray
+    rate_hz: float
+    speed_deg_s: float
+    calibration: Calibration
+    peak_speed_deg_s: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Duration of the streamed motion [s]."""
+        return float(self.time[-1])
+
+
+@dataclass(frozen=True)
+class MirrorRecord:
+    """What a mirroring run sent and got back; arrays are (N, 3) unless said.
+
+    Attributes:
+        sent_s: when each sample was sent, from the start of streaming (N,) [s].
+        acked_us: targets the board echoed (NaN in a dry run). outputs_us: the board's
+            outputs when it acknowledged (NaN in a dry run). final: the board's state
+            after the motion settled (None in a dry run). late: samples that were more than
+            one period behind schedule; the schedule then shifts (the motion pauses rather
+            than sending a burst to catch up), so samples stay at least a period apart.
+    """
+
+    plan: MirrorPlan
+    sent_s: np.ndarray
+    acked_us: np.ndarray
+    outputs_us: np.ndarray
+    final: object
+    late: int
+
+
+def plan_mirroring(robot, path, calibration: Calibration, rate_hz: float = 50.0,
+                   speed_deg_s: float = 60.0) -> MirrorPlan:
+    """Return the `MirrorPlan` of `path` (a trajectory) for `robot` at `rate_hz` [Hz].
+
+    Raises:
+        UnreachablePose, SingularConfiguration: from the IK.
+        ServoRangeError: a sample outside a servo's joint limits or pulse range.
+        InvalidInput: a joint faster than `speed_deg_s` [deg/s] (the board would lag
+            behind), or a bad rate.
+    """
+    if not (np.isfinite(rate_hz) and 1.0 <= rate_hz <= 100.0):
+        raise InvalidInput("rate_hz", rate_hz, "1 .. 100 Hz (one command in flight; the "
+                           "servo frame is 20 ms)")
+    calibration.rates_us_per_s(speed_deg_s)  # validates the speed
+    times = trajectories.time_grid(path.duration, rate_hz)
+    reference = trajectories.sample(robot, path, times)
+    pulses = calibration.pulses_us(reference.q, where=f" of the {type(path).__name__.lower()}")
+    peak = np.degrees(np.abs(reference.dq)).max(axis=0)
+    if np.any(peak > speed_deg_s):
+        limb = int(np.argmax(peak)) + 1
+        raise InvalidInput("speed_deg_s", speed_deg_s,
+                           f"at least {peak.max():.3g} deg/s: limb {limb} moves that fast, and "
+                           f"a lower rate limit would make the servos lag behind")
+    return MirrorPlan(times, reference.q.copy(), pulses, float(rate_hz), float(speed_deg_s),
+                      calibration, peak)
+
+
+def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=None,
+           echo=None, realtime: bool | None = None, settle_s: float = 1.0,
+           watchdog_ms: int = 1000) -> MirrorRecord:
+    """Stream `plan` to `link` (a `ServoLink`; None: dry run) and return the `MirrorRecord`.
+
+    The first sample is sent and allowed `settle_s` [s] (plus the rate-limited travel) before
+    streaming starts; after the last one, the board is polled until its outputs reach it.
+    Any exception, Ctrl-C included, makes the servos hold where they are before it goes on.
+
+    Args:
+        viewer: something with ``display(q_active)``, shown each sample in step.
+        log_path: CSV file for `LOG_COLUMNS` (written as the run goes).
+        progress: called with the fraction done after each sample.
+        echo: called with each T reply, or in a dry run with every command line that a
+            real run would send (handshake, rate, watchdog, the move to the start, the
+            samples and the settle queries, numbered alike; see `DryRunLink`).
+        realtime: keep the sample rate on the wall clock (default: unless a dry run with no
+            viewer).
+    """
+    if realtime is None:
+        realtime = link is not None or viewer is not None
+    dry = link is None
+    if dry:
+        link = DryRunLink(echo)
+        settle_s = settle_s if realtime else 0.0
+    count = len(plan.time)
+    sent_s = np.full(count, np.nan)
+    acked = np.full((count, 3), np.nan)
+    outputs = np.full((count, 3), np.nan)
+    log_file = None if log_path is None else open(Path(log_path), "w", newline="")
+    log = None if log_file is None else csv.writer(log_file)
+    if log is not None:
+        log.writerow(LOG_COLUMNS)
+    late, final = 0, None
+    try:
+        link.set_rate(plan.calibration.rates_us_per_s(plan.speed_deg_s))
+        link.set_watchdog(watchdog_ms)
+        _go_to_start(link, plan, settle_s)
+        period = 1.0 / plan.rate_hz
+        start = time.monotonic()
+        for k in range(count):
+            due = start + k * period
+            if realtime:
+                wait = due - time.monotonic()
+                if wait > 0:
+                    time.sleep(wait)
+                else:  # behind (a slow reply, a busy host): shift the schedule, no burst
+                    start -= wait
+                    late += wait < -period
+            pulses = tuple(int(p) for p in plan.pulses_us[k])
+            reply = link.send_pulses(pulses)
+            if not dry:
+                acked[k], outputs[k] = reply.values[:3], reply.values[3:6]
+                if echo is not None:
+                    echo(reply.describe())
+            sent_s[k] = time.monotonic() - start
+            if viewer is not None:
+                viewer.display(plan.q_active[k])
+            if log is not None:
+                log.writerow(_log_row(plan, k, sent_s[k], acked[k], outputs[k]))
+            if progress is not None:
+                progress((k + 1) / count)
+        final = link.wait_settled(timeout=2.0 + _travel_s(plan, outputs[-1],
+                                                          plan.pulses_us[-1]))
+        if dry:
+            final = None
+    except BaseException:
+        if not dry:
+            link.safe_stop()
+        raise
+    finally:
+        if log_file is not None:
+            log_file.close()
+    return MirrorRecord(plan, sent_s, acked, outputs, final, late)
+
+
+def _go_to_start(link, plan: MirrorPlan, settle_s: float) -> None:
+    """Send sample 0, wait for the rate-limited outputs to reach it, then `settle_s` [s]."""
+    reply = link.send_pulses(tuple(int(p) for p in plan.pulses_us[0]))
+    link.wait_settled(timeout=2.0 + _travel_s(plan, reply.values[3:6], plan.pulses_us[0]))
+    if settle_s > 0:
+        time.sleep(settle_s)
+
+
+def _travel_s(plan: MirrorPlan, outputs_us, target_us) -> float:
+    """Time the board needs from `outputs_us` to `target_us` at the plan's rate limit [s]."""
+    rates = np.array(plan.calibration.rates_us_per_s(plan.speed_deg_s), dtype=float)
+    distance = np.abs(np.asarray(outputs_us, dtype=float) - np.asarray(target_us, dtype=float))
+    distance = np.where(np.isfinite(distance), distance, 2000.0)
+    return float(np.max(distance / rates))
+
+
+class DryRunLink:
+    """A stand-in `ServoLink` for dry runs: an ideal board that records what it is sent.
+
+    It numbers commands as a real link does from its handshake (``H 1``) on, and its outputs
+    reach every target at once, so each `wait_settled` costs one ``Q``: the lines passed to
+    `echo` (and kept in `sent`) are those a real run sends to a board that keeps up.
+    """
+
+    def __init__(self, echo=None):
+        self.echo, self.sent, self._seq = echo, [], 0
+        self._targets = (1500, 1500, 1500)
+        self._command("H")
+
+    def _command(self, letter: str, values=()) -> None:
+        self._seq += 1
+        line = format_command(letter, self._seq, values)
+        self.sent.append(line)
+        if self.echo is not None:
+            self.echo(line)
+
+    def set_rate(self, rates_us_per_s) -> None:
+        self._command("R", tuple(int(v) for v in rates_us_per_s))
+
+    def set_watchdog(self, milliseconds: int) -> None:
+        self._command("W", (int(milliseconds),))
+
+    def send_pulses(self, pulses_us) -> Reply:
+        self._targets = tuple(int(v) for v in pulses_us)
+        self._command("T", self._targets)
+        return Reply(self._seq, "T", self._targets * 2)
+
+    def wait_settled(self, timeout: float):
+        self._command("Q")
+
+    def safe_stop(self) -> None:
+        pass
+
+
+def _log_row(plan: MirrorPlan, k: int, sent_s: float, acked, outputs) -> list:
+    calibration = plan.calibration
+    nothing = np.full(3, np.nan)  # a dry run has no acks
+
+    def degrees(pulses):
+        return nothing if np.isnan(pulses).any() else np.degrees(calibration.joint_angles(pulses))
+
+    theta_ack, theta_out = degrees(acked), degrees(outputs)
+    row = [k, f"{plan.time[k]:.4f}", f"{sent_s:.4f}"]
+    row += [f"{v:.3f}" for v in np.degrees(plan.q_active[k])]
+    row += [int(v) for v in plan.pulses_us[k]]
+    row += ["" if np.isnan(v) else int(v) for v in acked]
+    row += ["" if np.isnan(v) else f"{v:.3f}" for v in theta_ack]
+    row += ["" if np.isnan(v) else int(v) for v in outputs]
+    row += ["" if np.isnan(v) else f"{v:.3f}" for v in theta_out]
+    return row

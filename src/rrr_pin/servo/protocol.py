@@ -1,0 +1,205 @@
+"""The rrr_servo line protocol: commands, replies and the errors of the servo link.
+
+One ASCII line per message, ``'\\n'``-terminated, at 115200 baud. The host sends
+``<letter> <seq> [values]``; the board answers ``OK <seq> <letter> [values]`` or
+``ERR <seq> <CODE> <text>``; lines that start with ``#`` are notices (boot banner, watchdog)
+and may come at any time. docs/servo-protocol.md is the full specification; this module only
+formats and parses, it does no I/O.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import RrrPinError
+
+BAUD_RATE = 115200
+"""Serial speed of the board [bit/s]."""
+FIRMWARE_NAME = "rrr_servo"
+PULSE_RANGE_US = (500, 2500)
+"""Pulse widths the firmware accepts [us]; anything outside is refused (ERR RANGE)."""
+LINE_MAX = 47
+"""Longest line the firmware takes, without the newline [characters]."""
+SEQ_MODULUS = 65536
+"""Sequence numbers run 0..65535 and wrap."""
+COMMANDS = {"H": 0, "T": 3, "R": 3, "W": 1, "Q": 0, "S": 0, "D": 0}
+"""Command letter -> number of values it takes."""
+REPLY_VALUES = {"H": 6, "T": 6, "R": 3, "W": 1, "Q": 8, "S": 3, "D": 0}
+"""Command letter -> number of fields after ``OK <seq> <letter>`` in its reply."""
+ERROR_CODES = ("SYNTAX", "RANGE", "UNKNOWN", "TOOLONG")
+
+
+class ServoError(RrrPinError, RuntimeError):
+    """The servo link failed; `last_ack` is the last command the board acknowledged.
+
+    Attributes:
+        last_ack: the `Reply` of the last acknowledged command, or None if there was none.
+    """
+
+    def __init__(self, message: str, last_ack=None):
+        self.last_ack = last_ack
+        known = "no command acknowledged yet" if last_ack is None else (
+            f"last acknowledged: {last_ack.describe()}")
+        super().__init__(f"{message} ({known})")
+
+
+class ServoTimeout(ServoError):
+    """No (complete) reply within the timeout.
+
+    Attributes:
+        command: the line sent, without newline. timeout: how long we waited [s].
+    """
+
+    def __init__(self, command: str, timeout: float, last_ack=None, hint: str = ""):
+        self.command = command
+        self.timeout = float(timeout)
+        super().__init__(f"no reply to {command!r} within {timeout:g} s{hint}", last_ack)
+
+
+class ServoProtocolError(ServoError):
+    """The board sent something the protocol does not allow (garbage, a wrong echo).
+
+    Attributes:
+        line: the offending line as received.
+    """
+
+    def __init__(self, line, reason: str, last_ack=None):
+        self.line = line
+        super().__init__(f"unexpected reply {line!r}: {reason}", last_ack)
+
+
+class ServoRefused(ServoError):
+    """The board refused a command with ``ERR``.
+
+    Attributes:
+        command: the line sent. code: the error code (SYNTAX, RANGE, UNKNOWN, TOOLONG).
+        text: the board's explanation.
+    """
+
+    def __init__(self, command: str, code: str, text: str, last_ack=None):
+        self.command, self.code, self.text = command, code, text
+        super().__init__(f"board refused {command!r}: {code} {text}", last_ack)
+
+
+class ServoDisconnected(ServoError):
+    """The serial port went away (unplugged, closed, I/O error).
+
+    Attributes:
+        port: the port name.
+    """
+
+    def __init__(self, port: str, cause: str, last_ack=None):
+        self.port = port
+        super().__init__(f"serial port {port}: {cause}", last_ack)
+
+
+class ServoRangeError(RrrPinError, ValueError):
+    """A joint angle or pulse width outside a servo's calibrated range; nothing was sent.
+
+    Attributes:
+        limb: 1-based limb index. quantity: "joint angle" or "pulse width".
+        value: the requested value [deg or us]. allowed: closed interval [deg or us].
+    """
+
+    def __init__(self, limb: int, quantity: str, value: float, allowed, unit: str, where=""):
+        self.limb, self.quantity, self.value = limb, quantity, float(value)
+        self.allowed = (float(allowed[0]), float(allowed[1]))
+        super().__init__(
+            f"servo {limb}: {quantity} {value:.6g} {unit}{where} is outside the allowed "
+            f"[{self.allowed[0]:.6g}, {self.allowed[1]:.6g}] {unit}; nothing was sent"
+        )
+
+
+@dataclass(frozen=True)
+class Reply:
+    """An ``OK`` reply: its sequence number, the command letter it answers, integer fields."""
+
+    seq: int
+    command: str
+    values: tuple[int, ...]
+    text: str = ""  # the H reply carries the firmware name and version as text
+
+    def describe(self) -> str:
+        """Return the reply as the board sent it."""
+        fields = " ".join([*([self.text] if self.text else []), *map(str, self.values)])
+        return f"OK {self.seq} {self.command} {fields}".rstrip()
+
+
+@dataclass(frozen=True)
+class ErrorReply:
+    """An ``ERR`` reply; `seq` is None when the board could not read one (``ERR -``)."""
+
+    seq: int | None
+    code: str
+    text: str
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A ``#`` line: the boot banner or a watchdog report."""
+
+    text: str
+
+
+def format_command(command: str, seq: int, values=()) -> str:
+    """Return the line for `command` with sequence number `seq` and integer `values`.
+
+    Raises:
+        ValueError: an unknown letter, a wrong number of values, a non-integer value, a
+            sequence number outside 0..65535, or a line longer than `LINE_MAX`.
+    """
+    if not isinstance(command, str) or command not in COMMANDS:
+        raise ValueError(f"unknown command {command!r}; the protocol has {''.join(COMMANDS)}")
+    try:
+        values = tuple(values)
+    except TypeError:
+        raise ValueError(f"{command} values must be a sequence of ints, got {values!r}") from None
+    if len(values) != COMMANDS[command]:
+        raise ValueError(f"{command} takes {COMMANDS[command]} values, got {len(values)}")
+    if not _is_u16(seq):
+        raise ValueError(f"sequence number must be an int 0..{SEQ_MODULUS - 1}, got {seq!r}")
+    for value in values:
+        if not _is_u16(value):
+            raise ValueError(f"{command} values must be ints 0..65535, got {value!r}")
+    line = " ".join([command, str(seq), *map(str, values)])
+    if len(line) > LINE_MAX:
+        raise ValueError(f"line {line!r} is longer than the board's {LINE_MAX} characters")
+    return line
+
+
+def parse_line(line: str):
+    """Return the `Reply`, `ErrorReply` or `Notice` that `line` (no newline) holds.
+
+    Raises:
+        ServoProtocolError: for anything else (noise, a truncated or malformed reply).
+    """
+    if line.startswith("#"):
+        return Notice(line[1:].strip())
+    fields = line.split()
+    if len(fields) >= 3 and fields[0] == "ERR":
+        seq = None if fields[1] == "-" else _int(line, fields[1])
+        if fields[2] not in ERROR_CODES:
+            raise ServoProtocolError(line, f"unknown error code {fields[2]!r}")
+        return ErrorReply(seq, fields[2], " ".join(fields[3:]))
+    if len(fields) < 3 or fields[0] != "OK" or fields[2] not in REPLY_VALUES:
+        raise ServoProtocolError(line, "not an OK/ERR reply or a # notice")
+    seq, command, rest = _int(line, fields[1]), fields[2], fields[3:]
+    if len(rest) != REPLY_VALUES[command]:
+        raise ServoProtocolError(
+            line, f"an OK {command} reply has {REPLY_VALUES[command]} fields, not {len(rest)}")
+    text = ""
+    if command == "H":
+        text, rest = " ".join(rest[:2]), rest[2:]
+        if not text.startswith(FIRMWARE_NAME + " "):
+            raise ServoProtocolError(line, f"the firmware is not {FIRMWARE_NAME}")
+    return Reply(seq, command, tuple(_int(line, field) for field in rest), text)
+
+
+def _is_u16(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value <= 65535
+
+
+def _int(line: str, field: str) -> int:
+    if not (field.isascii() and field.isdigit()) or int(field) > 65535:
+        raise ServoProtocolError(line, f"{field!r} is not an integer 0..65535")
+    return int(field)

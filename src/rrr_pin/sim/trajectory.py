@@ -1,0 +1,310 @@
+"""Platform trajectories in pose space and the joint references they imply.
+
+A trajectory is any callable ``traj(t) -> (X, dX, ddX)`` (pose [m, m, rad], its velocity
+and acceleration) with a ``duration`` [s]. The joint references q_d, dq_d, ddq_d come from the
+closed-form IK and the exact derivatives of the closures |B_i - C_i|^2 = l2^2 (no finite
+differences): with L_i = B_i - C_i, b_i = B_i - P, u_i = (cos theta_i, sin theta_i) and E the
+rotation by +90 deg,
+
+.. math::
+
+    \\dot\\theta_i = \\frac{L_i^T (\\dot P + \\dot\\phi E b_i)}{l_1 L_i^T E u_i}, \\quad
+    \\ddot\\theta_i = \\frac{L_i^T(\\ddot P + \\ddot\\phi E b_i - \\dot\\phi^2 b_i
+        + l_1 \\dot\\theta_i^2 u_i) + |\\dot L_i|^2}{l_1 L_i^T E u_i}.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from numbers import Real
+
+import numpy as np
+
+from ..errors import InvalidInput, SingularConfiguration, UnreachablePose
+from ..model import kinematics
+from ..model.params import RobotParams
+
+
+def _check_real(name, value, expected, positive=False, nonnegative=False):
+    """Raise InvalidInput unless `value` is a finite real (> 0 / >= 0 when asked)."""
+    if (isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value)
+            or (positive and value <= 0) or (nonnegative and value < 0)):
+        raise InvalidInput(name, value, expected)
+
+
+def _check_point(name, value, size):
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise InvalidInput(name, value, f"{size} finite numbers")
+
+
+LINE_DURATION = 2.0
+"""Default duration of the prototype's line [s]: with the quintic time law the fastest joint
+(limb 3, 18.9 deg in all) peaks at about 18 deg/s, well inside the servos' 60 deg/s (10 rpm)."""
+
+
+@dataclass(frozen=True)
+class Circle:
+    """The paper's circle (23): x = cx - r cos(w t), y = cy + r sin(w t), phi constant.
+
+    Attributes:
+        center: (cx, cy) [m]. radius: r [m]. angular_rate: w [rad/s]. phi: orientation
+        [rad]. duration: [s].
+    """
+
+    center: tuple[float, float] = (0.21, 0.21)
+    radius: float = 0.01
+    angular_rate: float = 1.0
+    phi: float = 0.0
+    duration: float = 6.3
+
+    def __post_init__(self):
+        _check_point("center", self.center, 2)
+        _check_real("radius", self.radius, "a finite radius >= 0 [m]", nonnegative=True)
+        _check_real("angular_rate", self.angular_rate, "a finite rate [rad/s]")
+        _check_real("phi", self.phi, "a finite orientation [rad]")
+        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+
+    def __call__(self, t):
+        w, r = self.angular_rate, self.radius
+        c, s = np.cos(w * np.asarray(t, dtype=float)), np.sin(w * np.asarray(t, dtype=float))
+        zero = np.zeros_like(c)
+        X = np.stack([self.center[0] - r * c, self.center[1] + r * s, zero + self.phi], -1)
+        dX = np.stack([r * w * s, r * w * c, zero], -1)
+        ddX = np.stack([r * w * w * c, -r * w * w * s, zero], -1)
+        return X, dX, ddX
+
+
+def _quintic(tau):
+    """Return s, ds/dtau, d2s/dtau2 of the rest-to-rest law 10 tau^3 - 15 tau^4 + 6 tau^5."""
+    tau = np.clip(tau, 0.0, 1.0)
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    ds = 30 * tau**2 * (1 - tau) ** 2
+    dds = 60 * tau * (1 - tau) * (1 - 2 * tau)
+    return s, ds, dds
+
+
+@dataclass(frozen=True)
+class Line:
+    """A straight line from `start` to `end` (poses [m, m, rad]) with a quintic time law:
+    zero velocity and acceleration at both ends; held at `end` after `duration` [s].
+    Default: the prototype's P1 (0.175, 0.101) -> P2 (0.215, 0.101) m, phi = 0."""
+
+    start: tuple[float, float, float] = (0.175, 0.101, 0.0)
+    end: tuple[float, float, float] = (0.215, 0.101, 0.0)
+    duration: float = LINE_DURATION
+
+    def __post_init__(self):
+        _check_point("start", self.start, 3)
+        _check_point("end", self.end, 3)
+        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+
+    def __call__(self, t):
+        s, ds, dds = _quintic(np.asarray(t, dtype=float) / self.duration)
+        delta = np.subtract(self.end, self.start)
+        X = np.add(self.start, s[..., None] * delta)
+        dX = (ds / self.duration)[..., None] * delta
+        ddX = (dds / self.duration**2)[..., None] * delta
+        return X, dX, ddX
+
+
+@dataclass(frozen=True, eq=False)
+class SampledPath:
+    """A path through sampled poses, interpolated by a C2 cubic spline (scipy).
+
+    Attributes:
+        times: increasing sample times [s], shape (N,). poses: [m, m, rad], shape (N, 3).
+            Both are read-only copies of what was given.
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+
+    def __post_init__(self):
+        from scipy.interpolate import CubicSpline
+
+        times = np.array(self.times, dtype=float)
+        poses = np.array(self.poses, dtype=float)
+        if times.ndim != 1 or len(times) < 2 or np.any(np.diff(times) <= 0):
+            raise InvalidInput("times", self.times, "at least 2 strictly increasing times [s]")
+        if poses.shape != (len(times), 3) or not np.all(np.isfinite(poses)):
+            raise InvalidInput("poses", self.poses, f"finite array of shape ({len(times)}, 3)")
+        for name, array in (("times", times), ("poses", poses)):
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+        object.__setattr__(self, "_spline", CubicSpline(times, poses, bc_type="natural"))
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def __call__(self, t):
+        t = np.clip(np.asarray(t, dtype=float), self.times[0], self.times[-1])
+        return self._spline(t), self._spline(t, 1), self._spline(t, 2)
+
+
+@dataclass(frozen=True)
+class FunctionPath:
+    """A path given by a function pose(t) -> (x, y, phi); its velocity and acceleration
+    come from `velocity`/`acceleration` functions if given, else from central differences
+    of `pose` with step `h` [s] (accurate to about h^2 for a smooth function)."""
+
+    pose: Callable
+    duration: float
+    velocity: Callable | None = None
+    acceleration: Callable | None = None
+    h: float = 1e-4
+
+    def __post_init__(self):
+        if not callable(self.pose):
+            raise InvalidInput("pose", self.pose, "a function t -> (x, y, phi)")
+        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+        _check_real("h", self.h, "a finite difference step > 0 [s]", positive=True)
+
+    def __call__(self, t):
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+
+        def evaluate(f, ts):
+            out = np.array([np.asarray(f(ti), dtype=float) for ti in ts])
+            if out.shape != (len(ts), 3) or not np.all(np.isfinite(out)):
+                raise InvalidInput("path function", out[:1], "3 finite numbers per time")
+            return out
+
+        X = evaluate(self.pose, times)
+        if self.velocity is not None:
+            dX = evaluate(self.velocity, times)
+        else:
+            dX = (evaluate(self.pose, times + self.h) - evaluate(self.pose, times - self.h)) / (
+                2 * self.h)
+        if self.acceleration is not None:
+            ddX = evaluate(self.acceleration, times)
+        else:
+            ddX = (evaluate(self.pose, times + self.h) - 2 * X
+                   + evaluate(self.pose, times - self.h)) / self.h**2
+        shape = np.shape(t) + (3,)
+        return X.reshape(shape), dX.reshape(shape), ddX.reshape(shape)
+
+
+def circle(**kwargs) -> Circle:
+    """Return the paper's circle (23); keyword arguments override `Circle`'s fields."""
+    return Circle(**kwargs)
+
+
+def line(**kwargs) -> Line:
+    """Return the prototype's line P1 -> P2; keyword arguments override `Line`'s fields."""
+    return Line(**kwargs)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Joint and pose references sampled at `time` (N,) [s]; arrays are (N, 3).
+
+    Attributes:
+        time [s]; pose [m, m, rad], pose_velocity [m/s, m/s, rad/s], pose_acceleration
+        [m/s^2, m/s^2, rad/s^2]: the platform's desired motion; q [rad] (unwrapped along
+        time), dq [rad/s], ddq [rad/s^2]: the actuated joints' references.
+    """
+
+    time: np.ndarray
+    pose: np.ndarray
+    pose_velocity: np.ndarray
+    pose_acceleration: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+
+def joint_reference(params: RobotParams, X, dX, ddX):
+    """Return (q, dq, ddq), each (N, 3), for poses X (N, 3) and their derivatives.
+
+    Args:
+        params: the robot's parameters.
+        X, dX, ddX: poses [m, m, rad], their velocities [m/s, m/s, rad/s] and accelerations
+            [m/s^2, m/s^2, rad/s^2], shape (N, 3), in time order.
+
+    Returns:
+        q [rad], dq [rad/s], ddq [rad/s^2], each (N, 3). q is unwrapped along the samples
+        (axis 0): a joint that crosses +-pi goes on continuously past it, as dq says,
+        instead of jumping by 2 pi; the first sample is in [-pi, pi).
+
+    Raises:
+        UnreachablePose: for the first unreachable sample.
+        SingularConfiguration: at a serial singularity (sin beta_i below the threshold).
+    """
+    X, dX, ddX = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (X, dX, ddX))
+    for name, a in (("X", X), ("dX", dX), ("ddX", ddX)):
+        if a.ndim != 2 or a.shape[1] != 3 or a.shape != X.shape or not np.all(np.isfinite(a)):
+            raise InvalidInput(name, a, "finite poses (or derivatives) of shape (N, 3)")
+    # the IK wraps each sample to [-pi, pi); unwrap along time so q_d stays continuous
+    theta = np.unwrap(kinematics.inverse_kinematics_batch(params, X), axis=0)
+    l1 = params.active.length
+    u = np.stack([np.cos(theta), np.sin(theta)], -1)
+    Eu = np.stack([-u[..., 1], u[..., 0]], -1)
+    vertices = kinematics.platform_vertices_batch(params, X)
+    b = vertices - X[:, None, :2]
+    Eb = np.stack([-b[..., 1], b[..., 0]], -1)
+    L = vertices - (params.base_joints + l1 * u)
+    denominator = l1 * np.einsum("nij,nij->ni", L, Eu)
+    sin_beta = denominator / (l1 * params.distal.length)
+    worst = np.unravel_index(np.argmin(np.abs(sin_beta)), sin_beta.shape)
+    if abs(sin_beta[worst]) < kinematics.SINGULARITY_THRESHOLD:
+        raise SingularConfiguration("serial", abs(sin_beta[worst]),
+                                    kinematics.SINGULARITY_THRESHOLD, theta[worst[0]],
+                                    f" (limb {worst[1] + 1} stretched or folded at pose "
+                                    f"{np.round(X[worst[0]], 6)})")
+    dP, phi_dot = dX[:, None, :2], dX[:, 2, None, None]
+    B_dot = dP + phi_dot * Eb
+    dtheta = np.einsum("nij,nij->ni", L, B_dot) / denominator
+    L_dot = B_dot - l1 * dtheta[..., None] * Eu
+    ddP, phi_ddot = ddX[:, None, :2], ddX[:, 2, None, None]
+    rhs = (ddP + phi_ddot * Eb - phi_dot**2 * b + l1 * (dtheta**2)[..., None] * u)
+    ddtheta = (np.einsum("nij,nij->ni", L, rhs) + np.einsum("nij,nij->ni", L_dot, L_dot)) / (
+        denominator)
+    return theta, dtheta, ddtheta
+
+
+def sample(robot_or_params, trajectory, times) -> Reference:
+    """Return the `Reference` of `trajectory` at `times` [s] for a Robot or RobotParams.
+
+    `times` should be in increasing order: q is unwrapped along them (`joint_reference`).
+
+    Raises:
+        InvalidInput: the trajectory gave non-finite or misshapen poses or derivatives.
+        UnreachablePose: names the limb and the first time at which the path leaves the
+            workspace.
+    """
+    params = getattr(robot_or_params, "params", robot_or_params)
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    X, dX, ddX = trajectory(times)
+    try:
+        q, dq, ddq = joint_reference(params, X, dX, ddX)
+    except UnreachablePose as exc:
+        first = int(np.argmax(np.all(np.isclose(X, exc.pose), axis=1)))
+        raise UnreachablePose(
+            exc.pose, exc.limb, exc.distance, exc.allowed,
+            hint=f" at t = {times[first]:.4g} s of the {type(trajectory).__name__.lower()} "
+                 f"on profile {params.name!r}",
+        ) from None
+    return Reference(times, X, dX, ddX, q, dq, ddq)
+
+
+MAX_TIME_SAMPLES = 2_000_000
+"""Most instants a time grid may hold (2000 s at 1 kHz): a larger duration x rate (a rate
+typed in mHz, a duration in ms) would exhaust memory in `sample` instead of failing."""
+
+
+def time_grid(duration: float, rate: float) -> np.ndarray:
+    """Return the control instants 0, 1/rate, ..., duration [s] (duration rounded to a step)."""
+    if not (isinstance(duration, Real) and math.isfinite(duration) and duration > 0):
+        raise InvalidInput("duration", duration, "a finite positive number of seconds")
+    if not (isinstance(rate, Real) and math.isfinite(rate) and rate > 0):
+        raise InvalidInput("rate", rate, "a finite positive rate [Hz]")
+    if duration * rate > MAX_TIME_SAMPLES:
+        raise InvalidInput("rate", rate, f"duration x rate at most {MAX_TIME_SAMPLES:.0e} "
+                           f"instants; {duration:g} s at this rate gives {duration * rate:.3g}")
+    return np.arange(round(duration * rate) + 1) / rate

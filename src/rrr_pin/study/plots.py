@@ -1,0 +1,138 @@
+"""Figures comparing simulation results (matplotlib, written as PNG files).
+
+Each function takes ``{label: SimulationResult}`` (one entry per controller) and returns the
+matplotlib Figure; `save` writes and closes it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+_STYLES = {"ctc": ("C0", "-"), "smc": ("C1", "--"), "nn": ("C2", "-.")}
+
+
+def _pyplot():
+    # no backend forced: matplotlib falls back to a headless one (Agg) by itself when there
+    # is no display, and a user's choice (MPLBACKEND, an interactive session) is kept
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _style(label):
+    color, dash = _STYLES.get(label, (None, "-"))
+    return {"color": color, "linestyle": dash, "linewidth": 1.2, "label": label.upper()}
+
+
+def plot_xy(results: dict, title: str = ""):
+    """Platform centre path in the XY plane [cm] and its distance from the desired one [um]."""
+    plt = _pyplot()
+    fig, (ax_xy, ax_err) = plt.subplots(1, 2, figsize=(11, 4.5))
+    first = next(iter(results.values()))
+    ax_xy.plot(100 * first.pose_desired[:, 0], 100 * first.pose_desired[:, 1], "k:",
+               linewidth=2.5, label="desired")
+    for label, r in results.items():
+        ax_xy.plot(100 * r.pose[:, 0], 100 * r.pose[:, 1], **_style(label))
+        error = np.hypot(*(r.pose[:, :2] - r.pose_desired[:, :2]).T)
+        ax_err.semilogy(r.time, np.maximum(1e6 * error, 1e-6), **_style(label))
+    ax_xy.set(xlabel="x [cm]", ylabel="y [cm]", title="end-effector path", aspect="equal")
+    ax_err.set(xlabel="t [s]", ylabel="|p - p_d| [um]", title="position error")
+    for ax in (ax_xy, ax_err):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def _per_joint(results, quantity, ylabel, title):
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for label, r in results.items():
+        values = quantity(r)
+        if values is None:
+            continue
+        for i, ax in enumerate(axes):
+            ax.plot(r.time, values[:, i], **_style(label))
+    for i, ax in enumerate(axes):
+        ax.set_ylabel(ylabel.format(i=i + 1))
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=3)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_joint_errors(results: dict, title: str = ""):
+    """Joint tracking errors e_i = q_d,i - q_a,i [mrad]."""
+    return _per_joint(results, lambda r: 1e3 * r.joint_error, "e{i} [mrad]",
+                      title or "joint tracking errors")
+
+
+def plot_torques(results: dict, title: str = ""):
+    """Actuator torques tau_i [N m]."""
+    return _per_joint(results, lambda r: r.tau, "tau{i} [N m]", title or "actuator torques")
+
+
+def plot_gains(results: dict, title: str = ""):
+    """Gains over time: K_p (left) and K_v (right) per joint, for controllers that tune."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7), sharex=True)
+    for label, r in results.items():
+        for col, name in enumerate(("kp", "kv")):
+            if name in r.gains:
+                for i in range(3):
+                    axes[i, col].plot(r.time, r.gains[name][:, i], **_style(label))
+    for i in range(3):
+        axes[i, 0].set_ylabel(f"Kp{i + 1} [1/s^2]")
+        axes[i, 1].set_ylabel(f"Kv{i + 1} [1/s]")
+        for ax in axes[i]:
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8, ncol=3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(title or "controller gains")
+    fig.tight_layout()
+    return fig
+
+
+def plot_mechanism(robot, poses, ax=None):
+    """Draw the mechanism at each pose (x, y, phi) [m, m, rad]: base, limbs, platform."""
+    from ..model import kinematics
+
+    plt = _pyplot()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 5.5))
+    params = robot.params
+    base = params.base_joints
+    ax.fill(*base.T, color="0.9", edgecolor="0.4", label="base")
+    for k, pose in enumerate(np.atleast_2d(poses)):
+        color = f"C{k}"
+        q_active = robot.inverse_kinematics(pose)
+        elbows = kinematics.elbows(params, q_active)
+        vertices = kinematics.platform_vertices(params, pose)
+        for i in range(3):
+            ax.plot(*np.array([base[i], elbows[i], vertices[i]]).T, "-o", color=color,
+                    markersize=3, linewidth=2)
+        ax.fill(*vertices.T, color=color, alpha=0.35,
+                label=f"pose ({pose[0]:.3f}, {pose[1]:.3f}, {np.degrees(pose[2]):.0f} deg)")
+    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal", title=f"3-RRR '{params.name}'")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax.figure
+
+
+def save(fig, path: str | Path) -> Path:
+    """Write `fig` as PNG at `path` and close it."""
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+    return path
+
+
+FIGURES = {"xy": plot_xy, "errors": plot_joint_errors, "gains": plot_gains,
+           "torques": plot_torques}
+"""Figure makers by the quantity they show."""

@@ -1,0 +1,15 @@
+"""Parameter sweeps on Dask: configuration, the runner with its Parquet journal, the report."""
+
+from .config import SweepConfig, SweepConfigError
+from .report import summarize, write_report
+from .run import SweepError, load_results, run_sweep
+
+__all__ = [
+    "SweepConfig",
+    "SweepConfigError",
+    "SweepError",
+    "load_results",
+    "run_sweep",
+    "summarize",
+    "write_report",
+]

@@ -1,0 +1,303 @@
+"""Monte Carlo and gain sweeps: many `Scenario` rollouts on Dask, streamed to Parquet.
+
+`run_sweep` runs a `SweepConfig` (see `rrr_pin.sweep.config` for the TOML file) serially
+(``workers=0``), on a Dask `LocalCluster` started for it (default: one single-threaded worker
+process a core), on an existing cluster (``scheduler="tcp://host:port"``) or on a given
+`distributed.Client`; only the executor differs, every rollout goes through `run_chunk`.
+
+Finished rows go to small Parquet part files in ``DIR/rows/`` as they arrive (the journal,
+each part written to a temporary name then renamed, so a kill leaves whole parts only);
+``resume=True`` skips the keys found there. At the end the journal is compacted into
+``DIR/results.parquet``, one row per rollout, sorted by design index (`SCHEMA`). The client
+keeps at most a few tasks in flight and one small dict per unflushed row, never per-step data.
+
+A rollout that raises an `RrrPinError` (singularity, unreachable pose, lost assembly, torque
+limit, divergence) or a `LinAlgError` becomes a row with ``ok = False``, its `status`,
+`error_type` and message (`reason`); any other exception is a bug and stops the sweep (the
+rows already written stay in the journal for ``resume``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ..errors import RrrPinError
+from .config import SweepConfig, SweepConfigError
+
+METRIC_COLUMNS = ("rms_joint_error_rad", "max_joint_error_rad",
+                  "max_joint_error_after_settling_rad", "rms_pose_error_m", "max_pose_error_m",
+                  "max_orientation_error_rad", "max_abs_torque_Nm", "rms_torque_Nm")
+"""Metrics of `rrr_pin.sim.metrics.metrics` kept per row (null when the rollout failed)."""
+TIMING_COLUMNS = ("step_time_median_us", "step_time_p99_us", "wall_time_s")
+"""Wall-clock columns: the only ones that differ between two runs of the same rollout."""
+SCHEMA = pa.schema(
+    [("key", pa.string()), ("index", pa.int64()), ("controller", pa.string()),
+     ("variant", pa.string()), ("gains", pa.string()), ("profile", pa.string()),
+     ("trajectory", pa.string()), ("disturbance", pa.string()), ("seed", pa.int64()),
+     ("model_error", pa.float64()), ("initial_error", pa.float64()),
+     ("duration", pa.float64()), ("control_rate", pa.float64()), ("substeps", pa.int64()),
+     ("torque_limit", pa.float64()), ("ok", pa.bool_()), ("status", pa.string()),
+     ("error_type", pa.string()), ("reason", pa.string()), ("failure_time_s", pa.float64())]
+    + [(c, pa.float64()) for c in METRIC_COLUMNS + TIMING_COLUMNS])
+"""One row per rollout: parameters (duration null = the trajectory's own), outcome, metrics."""
+RESULTS_FILE, ROWS_DIR, MANIFEST_FILE = "results.parquet", "rows", "sweep.json"
+
+
+class SweepError(RrrPinError, RuntimeError):
+    """A sweep cannot run in its output directory (mixing sweeps, missing --resume)."""
+
+
+def _status(exc) -> str:
+    from ..errors import ForwardKinematicsError, SingularConfiguration, UnreachablePose
+
+    for kind, status in ((SingularConfiguration, "singularity"),
+                         (UnreachablePose, "unreachable"),
+                         (ForwardKinematicsError, "fk_failed")):
+        if isinstance(exc, kind):
+            return status
+    return getattr(exc, "reason", None) or ("linalg" if isinstance(exc, np.linalg.LinAlgError)
+                                            else "error")
+
+
+def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit) -> dict:
+    """Simulate one scenario dict and return its row (`SCHEMA` columns)."""
+    from ..sim.scenario import Scenario, run
+
+    spec = Scenario(**{**scenario, "torque_limit": torque_limit})
+    row = {"key": key, "index": index, "variant": variant, "gains": json.dumps(spec.gains,
+           sort_keys=True), "torque_limit": torque_limit, "ok": True, "status": "ok"}
+    row.update({k: scenario[k] for k in ("controller", "profile", "trajectory", "disturbance",
+                                         "seed", "model_error", "initial_error", "duration",
+                                         "control_rate", "substeps")})
+    started = time.perf_counter()
+    try:
+        _, values = run(spec)
+    except (RrrPinError, np.linalg.LinAlgError) as exc:
+        row.update(ok=False, status=_status(exc), error_type=type(exc).__name__,
+                   reason=str(exc), failure_time_s=getattr(exc, "time", None))
+    else:
+        row.update({k: values[k] for k in METRIC_COLUMNS + TIMING_COLUMNS[:2]})
+    row["wall_time_s"] = time.perf_counter() - started
+    return row
+
+
+def run_chunk(rollouts: list[tuple]) -> list[dict]:
+    """Run (index, key, variant, scenario dict, torque_limit) tuples; return their rows."""
+    return [run_rollout(*item) for item in rollouts]
+
+
+def read_rows(out_dir: str | Path, columns=None) -> pa.Table:
+    """Return every row in DIR's journal and results file (may hold repeats), as one table."""
+    out_dir = Path(out_dir)
+    files = sorted((out_dir / ROWS_DIR).glob("part-*.parquet"))
+    if (out_dir / RESULTS_FILE).exists():
+        files.append(out_dir / RESULTS_FILE)
+    tables = [pq.read_table(f, columns=columns, schema=SCHEMA) for f in files]
+    return pa.concat_tables(tables) if tables else SCHEMA.empty_table().select(
+        columns or SCHEMA.names)
+
+
+def load_results(out_dir: str | Path) -> pa.Table:
+    """Return DIR/results.parquet (one row per rollout, sorted by design index)."""
+    path = Path(out_dir) / RESULTS_FILE
+    if not path.exists():
+        raise SweepError(f"{path} does not exist: run the sweep into {out_dir} first (an "
+                         f"interrupted one completes with resume=True / --resume)")
+    return pq.read_table(path, schema=SCHEMA)
+
+
+class _Journal:
+    """Buffers finished rows and writes them as atomic part files in DIR/rows/."""
+
+    def __init__(self, rows_dir: Path, flush_rows: int, flush_seconds: float):
+        self.rows_dir, self.flush_rows, self.flush_seconds = rows_dir, flush_rows, flush_seconds
+        self.buffer: list[dict] = []
+        self.flushed_at = time.monotonic()
+
+    def add(self, rows: list[dict]) -> None:
+        self.buffer.extend(rows)
+        if (len(self.buffer) >= self.flush_rows
+                or time.monotonic() - self.flushed_at >= self.flush_seconds):
+            self.flush()
+
+    def flush(self) -> None:
+        self.flushed_at = time.monotonic()
+        if not self.buffer:
+            return
+        table = pa.Table.from_pylist(self.buffer, schema=SCHEMA)
+        name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = self.rows_dir / f".{name}.tmp"
+        pq.write_table(table, tmp)
+        os.replace(tmp, self.rows_dir / name)
+        self.buffer = []
+
+
+def _compact(out_dir: Path) -> pa.Table:
+    """Write DIR/results.parquet: journal + old results, one row per key, by index."""
+    table = read_rows(out_dir)
+    keys = table.column("key").to_pylist()
+    first = {}
+    for i, key in enumerate(keys):
+        first.setdefault(key, i)
+    table = table.take(sorted(first.values())).sort_by("index")
+    tmp = out_dir / f".{RESULTS_FILE}.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, out_dir / RESULTS_FILE)
+    return table
+
+
+def _prepare(config: SweepConfig, out_dir: Path, resume: bool) -> set[str]:
+    """Create DIR, check it belongs to this sweep, and return the keys already done."""
+    manifest = {"name": config.name, "rollouts": len(config.plan),
+                "keys_sha256": _keys_digest(config), "config": config.raw}
+    path = out_dir / MANIFEST_FILE
+    (out_dir / ROWS_DIR).mkdir(parents=True, exist_ok=True)
+    if path.exists():
+        old = json.loads(path.read_text())
+        if old.get("keys_sha256") != manifest["keys_sha256"]:
+            raise SweepError(f"{out_dir} holds another sweep ({old.get('name')!r}, "
+                             f"{old.get('rollouts')} rollouts); choose a new output directory")
+    for stale in (out_dir / ROWS_DIR).glob(".part-*.tmp"):  # a part cut short by a kill
+        stale.unlink()
+    done = set(read_rows(out_dir, columns=["key"]).column("key").to_pylist())
+    if done and not resume:
+        raise SweepError(f"{out_dir} already holds {len(done)} rows of this sweep; pass "
+                         f"resume=True (--resume) to complete it, or choose a new directory")
+    path.write_text(json.dumps(manifest, indent=2, sort_keys=True))
+    return done
+
+
+def _keys_digest(config: SweepConfig) -> str:
+    import hashlib
+
+    return hashlib.sha256("".join(r.key for r in config.plan).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What `run_sweep` did: `total` rows in the results, `ran` now, `skipped` (done before),
+    `failed` rows (ok = False) in the results, `elapsed_s` wall time of this call [s]."""
+
+    out_dir: Path
+    results_path: Path
+    total: int
+    ran: int
+    skipped: int
+    failed: int
+    elapsed_s: float
+
+    @property
+    def rate(self) -> float:
+        """Rollouts per second of this invocation [1/s]."""
+        return self.ran / self.elapsed_s if self.elapsed_s > 0 else 0.0
+
+
+def _serial(chunks):
+    for chunk in chunks:
+        yield run_chunk(chunk)
+
+
+def _distributed(client, chunks, in_flight: int):
+    from distributed import as_completed
+
+    chunks = iter(chunks)
+    outstanding = [client.submit(run_chunk, c, pure=False) for c in
+                   (next(chunks, None) for _ in range(in_flight)) if c is not None]
+    pending = as_completed(outstanding)
+    try:
+        for future in pending:
+            outstanding.remove(future)
+            rows = future.result()
+            future.release()
+            nxt = next(chunks, None)
+            if nxt is not None:
+                outstanding.append(client.submit(run_chunk, nxt, pure=False))
+                pending.add(outstanding[-1])
+            yield rows
+    finally:  # a chunk raised (or the caller stopped): the chunks in flight are not wanted
+        if outstanding:
+            client.cancel(outstanding)
+
+
+def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=None,
+              scheduler: str | None = None, client=None, resume: bool = False,
+              progress: bool = True) -> SweepOutcome:
+    """Run a sweep's missing rollouts and write DIR/results.parquet.
+
+    Args:
+        config: a `SweepConfig` or the path of its TOML file.
+        out_dir: output directory DIR (created); it must be new unless `resume`.
+        workers: LocalCluster worker processes (default: os.cpu_count()); 0 runs serially
+            in this process without Dask.
+        scheduler: address of an existing Dask scheduler ("tcp://host:port").
+        client: an existing `distributed.Client` (wins over `scheduler` and `workers`).
+        resume: skip the rollouts whose rows DIR already holds.
+        progress: show a tqdm bar (rate, ETA) on stderr.
+
+    Raises:
+        SweepConfigError: the configuration is invalid (message names the field).
+        SweepError: DIR holds another sweep, or rows of this one without `resume`.
+
+    Local workers are started with the "spawn" method: a script that calls `run_sweep`
+    must do so under ``if __name__ == "__main__":``.
+    """
+    if not isinstance(config, SweepConfig):
+        config = SweepConfig.load(config)
+    if workers is not None and (not isinstance(workers, int) or workers < 0):
+        raise SweepConfigError("workers", f"expected an integer >= 0, got {workers!r}")
+    out_dir = Path(out_dir)
+    started = time.perf_counter()
+    done = _prepare(config, out_dir, resume)
+    todo = [r for r in config.plan if r.key not in done]
+    chunk = config.option("chunk")
+    chunks = ([(r.index, r.key, r.variant, r.scenario, r.torque_limit)
+               for r in todo[i:i + chunk]] for i in range(0, len(todo), chunk))
+    journal = _Journal(out_dir / ROWS_DIR, config.option("flush_rows"),
+                       config.option("flush_seconds"))
+    owned = []  # cluster and client this call started, closed at the end
+    try:
+        if todo and client is None and (scheduler is not None or workers != 0):
+            from distributed import Client, LocalCluster
+
+            if scheduler is None:
+                owned.append(LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                          threads_per_worker=1, processes=True,
+                                          dashboard_address=None))
+            client = Client(scheduler or owned[-1])
+            owned.insert(0, client)
+        if client is None:
+            results = _serial(chunks)
+        else:
+            n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+            results = _distributed(client, chunks, in_flight=2 * n_workers)
+        _consume(results, journal, len(config.plan), len(done), progress)
+    finally:
+        journal.flush()
+        for thing in owned:
+            thing.close()
+    table = _compact(out_dir)
+    failed = table.num_rows - sum(table.column("ok").to_pylist())
+    return SweepOutcome(out_dir, out_dir / RESULTS_FILE, table.num_rows, len(todo),
+                        len(done), failed, time.perf_counter() - started)
+
+
+def _consume(results, journal: _Journal, total: int, done: int, progress: bool) -> None:
+    from tqdm import tqdm
+
+    failed = 0
+    with tqdm(total=total, initial=done, unit="rollout", disable=not progress,
+              smoothing=0.1, dynamic_ncols=True) as bar:
+        for rows in results:
+            journal.add(rows)
+            failed += sum(not r["ok"] for r in rows)
+            bar.update(len(rows))
+            bar.set_postfix(failed=failed, refresh=False)

@@ -1,0 +1,7 @@
+"""Meshcat web view: the viewer, its scene helpers, playback, the loopback server."""
+
+from .playback import Playback
+from .server import MeshcatServer, ViewerServerError
+from .viewer import Viewer
+
+__all__ = ["MeshcatServer", "Playback", "Viewer", "ViewerServerError"]

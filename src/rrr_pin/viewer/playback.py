@@ -1,0 +1,120 @@
+"""`Playback`: the validated, read-only motion a viewer plays or records."""
+
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInput
+
+
+@dataclass(frozen=True)
+class Playback:
+    """A motion sampled at increasing times.
+
+    Attributes:
+        time: sample times (N,), strictly increasing [s].
+        q_a: actuated angles (N, 3) [rad].
+        pose: platform poses (N, 3) (x [m], y [m], phi [rad]), the assembly of each sample.
+        pose_desired: desired poses (N, 3), or None.
+    """
+
+    time: np.ndarray
+    q_a: np.ndarray
+    pose: np.ndarray
+    pose_desired: np.ndarray | None = None
+
+    def __post_init__(self):
+        time = _array("time", self.time, 1)
+        n = len(time)
+        if n < 1:
+            raise InvalidInput("time", self.time, "at least one sample")
+        if np.any(np.diff(time) <= 0):
+            raise InvalidInput("time", self.time, "strictly increasing sample times [s]")
+        fields = {"time": time}
+        for name in ("q_a", "pose", "pose_desired"):
+            value = getattr(self, name)
+            if value is None and name == "pose_desired":
+                fields[name] = None
+                continue
+            array = _array(name, value, 2)
+            if array.shape != (n, 3):
+                raise InvalidInput(name, value, f"shape ({n}, 3) to match time, not {array.shape}")
+            fields[name] = array
+        for name, array in fields.items():
+            if array is not None:
+                array.flags.writeable = False
+            object.__setattr__(self, name, array)
+
+    @classmethod
+    def from_result(cls, result) -> Playback:
+        """Read `time`, `q_a`, `pose` and (optional) `pose_desired` from a result object."""
+        if isinstance(result, Playback):
+            return result
+        missing = [name for name in ("time", "q_a", "pose") if not hasattr(result, name)]
+        if missing:
+            raise InvalidInput(
+                "result", type(result).__name__,
+                f"a SimulationResult or an object with time, q_a and pose (missing {missing})")
+        return cls(result.time, result.q_a, result.pose, getattr(result, "pose_desired", None))
+
+    @classmethod
+    def from_reference(cls, reference) -> Playback:
+        """The desired motion of a `trajectory.Reference` (its q as q_a, its pose as both the
+        actual and the desired pose)."""
+        return cls(reference.time, reference.q, reference.pose, reference.pose)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Playback:
+        """Read a motion from an ``.npz`` file with arrays time, q_a, pose [, pose_desired]
+        (the layout `SimulationResult.save` writes; other arrays in the file are ignored)."""
+        path = Path(path)
+        if not path.is_file():
+            raise InvalidInput("result", str(path), "an existing .npz file")
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                arrays = {name: npz[name] for name in npz.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise InvalidInput("result", str(path), f"a readable .npz file ({exc})") from None
+        missing = [name for name in ("time", "q_a", "pose") if name not in arrays]
+        if missing:
+            raise InvalidInput("result", str(path), f"arrays time, q_a, pose (missing {missing})")
+        return cls(arrays["time"], arrays["q_a"], arrays["pose"], arrays.get("pose_desired"))
+
+    def save(self, path: str | Path) -> Path:
+        """Write the motion to an ``.npz`` file readable by `load`; return its path."""
+        arrays = {"time": self.time, "q_a": self.q_a, "pose": self.pose}
+        if self.pose_desired is not None:
+            arrays["pose_desired"] = self.pose_desired
+        path = Path(path)
+        with open(path, "wb") as f:  # an open file keeps numpy from appending ".npz"
+            np.savez(f, **arrays)
+        return path
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last sample [s]."""
+        return float(self.time[-1] - self.time[0])
+
+    def index_at(self, t: float) -> int:
+        """Index of the sample shown at time `t` [s]: the last one at or before `t`, wrapping
+        around the motion's duration when `t` is past the end."""
+        t0 = self.time[0]
+        if self.duration > 0 and t > self.time[-1]:
+            t = t0 + (t - t0) % self.duration
+        return int(np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.time) - 1))
+
+
+def _array(name: str, value, ndim: int) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(name, value, f"a {ndim}-D array of finite numbers") from None
+    if array.ndim != ndim:
+        raise InvalidInput(name, value, f"a {ndim}-D array, not {array.ndim}-D")
+    if not np.all(np.isfinite(array)):
+        raise InvalidInput(name, value, "finite numbers (no NaN or inf)")
+    return array

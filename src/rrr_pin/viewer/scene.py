@@ -1,0 +1,110 @@
+"""Meshcat objects of the 3-RRR scene: URDF visuals, triangles, traces, the pose triad.
+
+Every function returns meshcat objects in the robot's world frame (or, for the visuals and the
+platform triangle, in the frame of the node they hang from); `rrr_pin.viewer.viewer` places them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InvalidInput, RrrPinError
+
+_CYLINDER_Y_TO_Z = np.array(
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
+"""Rotation by +90 deg about X: meshcat's cylinders run along Y, URDF/coal cylinders along Z."""
+
+
+class UnsupportedGeometry(RrrPinError, ValueError):
+    """A URDF visual whose shape the viewer cannot draw (it draws boxes and cylinders).
+
+    Attributes:
+        name: the geometry object's name.
+        shape: the coal/hpp-fcl class name of its shape.
+    """
+
+    def __init__(self, name: str, shape: str):
+        self.name = name
+        self.shape = shape
+        super().__init__(
+            f"visual {name!r} is a {shape}; the viewer draws Box and Cylinder shapes only"
+        )
+
+
+def meshcat_shape(geometry_object):
+    """Return (meshcat geometry, material, shape-in-geometry-frame 4x4) of a URDF visual.
+
+    Args:
+        geometry_object: a `pinocchio.GeometryObject` whose shape is a coal Box or Cylinder.
+    """
+    import meshcat.geometry as mg
+
+    shape = geometry_object.geometry
+    kind = type(shape).__name__
+    if kind == "Box":
+        return mg.Box(2.0 * np.asarray(shape.halfSide)), _material(geometry_object), np.eye(4)
+    if kind == "Cylinder":
+        cylinder = mg.Cylinder(2.0 * shape.halfLength, shape.radius)
+        return cylinder, _material(geometry_object), _CYLINDER_Y_TO_Z.copy()
+    raise UnsupportedGeometry(geometry_object.name, kind)
+
+
+def _material(geometry_object):
+    import meshcat.geometry as mg
+
+    rgba = np.clip(np.asarray(geometry_object.meshColor, dtype=float), 0.0, 1.0)
+    return mg.MeshLambertMaterial(color=_hex(rgba[:3]), opacity=float(rgba[3]))
+
+
+def _hex(rgb) -> int:
+    r, g, b = (int(round(255 * c)) for c in rgb)
+    return (r << 16) | (g << 8) | b
+
+
+def platform_triangle(params, z: float, color: int):
+    """Return the filled platform triangle B1 B2 B3 in the platform frame, at height z [m]."""
+    import meshcat.geometry as mg
+
+    from ..model.kinematics import platform_vertices
+
+    vertices_xy = platform_vertices(params, np.zeros(3))
+    vertices = np.column_stack((vertices_xy, np.full(3, z)))
+    mesh = mg.TriangularMeshGeometry(vertices, np.array([[0, 1, 2]]))
+    return mg.Mesh(mesh, mg.MeshLambertMaterial(color=color, opacity=0.85))
+
+
+def outline(points_xy, z: float, color: int):
+    """Return a closed polyline through `points_xy` (N, 2) [m] at height z [m]."""
+    import meshcat.geometry as mg
+
+    points = np.column_stack((points_xy, np.full(len(points_xy), z))).T.astype(np.float32)
+    return mg.LineLoop(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
+
+
+def path_xy(name: str, poses) -> np.ndarray:
+    """Return the (N, 2) positions [m] of a path given as (N, 2) or (N, 3) poses, validated."""
+    try:
+        array = np.array(poses, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(name, poses, "an (N, 2) or (N, 3) array of poses [m]") from None
+    if array.ndim != 2 or array.shape[1] not in (2, 3) or len(array) < 2:
+        raise InvalidInput(name, poses, f"an (N >= 2, 2 or 3) array, not shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InvalidInput(name, poses, "finite numbers (no NaN or inf)")
+    return array[:, :2]
+
+
+def trace(points_xy, z: float, color: int):
+    """Return an open polyline through `points_xy` (N, 2) [m] at height z [m]."""
+    import meshcat.geometry as mg
+
+    points = np.column_stack((points_xy, np.full(len(points_xy), z))).T.astype(np.float32)
+    return mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
+
+
+def pose_triad(params):
+    """Return an x/y/z triad sized to the platform (0.6 of its circumradius) [m]."""
+    import meshcat.geometry as mg
+
+    return mg.triad(0.6 * params.platform.circumradius)

@@ -1,0 +1,298 @@
+"""`Viewer`: the 3-RRR in the Meshcat web viewer, live (`display`, `play`) and recorded.
+
+Scene layout under meshcat's root ``/meshcat/rrr_pin`` (its transform `scene_in_meshcat`
+shifts the base centroid to meshcat's origin, the point the browser's orbit camera turns
+around; everything below is in the robot's world frame):
+
+- ``visuals/<name>``: one node a URDF visual, its transform the geometry placement oMg that
+  Pinocchio computes (`pin.updateGeometryPlacements`); the shape is its child ``shape``;
+- ``platform_triangle``: the filled triangle B1 B2 B3, at the ``platform`` frame's placement;
+- ``base_triangle``: the outline A1 A2 A3;
+- ``path_desired``, ``path_actual``: end-effector traces; ``pose``: a triad at the platform.
+
+A `Viewer` starts its own server (`rrr_pin.viewer.server`: loopback only, logged to a file,
+stopped by `close()`), or joins an existing one given `zmq_url`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InvalidInput, as_vector
+from ..model.urdf import LINK_THICKNESS
+from . import server as meshcat_server
+from .playback import Playback
+from .server import LOOPBACK, MeshcatServer, ViewerServerError, connect
+
+DEFAULT_FPS = 30.0
+"""Frame rate of `play` and of recorded animations [1/s]."""
+_TRACE_Z = 3.0 * LINK_THICKNESS  # traces and triangle float just above the platform disk [m]
+_COLORS = {"desired": 0x2ca02c, "actual": 0xd62728, "platform": 0x77ab30, "base": 0x555555}
+
+
+class Viewer:
+    """The robot in a Meshcat scene, shown in a browser at `url`.
+
+    Args:
+        robot: a `rrr_pin.Robot`.
+        host: address the web page is served on when the viewer starts its server
+            (127.0.0.1 by default: this machine only).
+        port: web port of a started server; None picks a free one from 7000 up.
+        zmq_url: join this running meshcat server instead of starting one.
+        log_path: log file of a started server (default: a temporary file).
+
+    Attributes:
+        url: the page to open, ``http://127.0.0.1:PORT/static/``.
+        server: the `MeshcatServer` this viewer started, or None when it joined one.
+        root: the meshcat visualizer at ``/meshcat/rrr_pin``, for objects of your own.
+        scene_in_meshcat: placement (4, 4) of the robot's world frame in meshcat's frame.
+
+    Example (starts a server, so it is not a doctest)::
+
+        viewer = Viewer(robot)
+        viewer.display(robot.inverse_kinematics([0.21, 0.21, 0]))
+        viewer.close()
+    """
+
+    def __init__(self, robot, *, host: str = LOOPBACK, port: int | None = None,
+                 zmq_url: str | None = None, log_path: str | Path | None = None):
+        self.robot = robot
+        self.server = None
+        self._socket = None
+        if zmq_url is None:
+            self.server = MeshcatServer(host=host, port=port, log_path=log_path)
+            zmq_url = self.server.zmq_url
+        try:
+            self._vis, self.url = connect(zmq_url)
+            self._socket = self._vis.window.zmq_socket
+            self._data = robot.model.createData()  # ours: the robot's own data stays untouched
+            self.visual_data = robot.visual_model.createData()
+            self._names = [geometry.name for geometry in robot.visual_model.geometryObjects]
+            self._pose = np.array(robot.params.nominal_pose, dtype=float)
+            centroid = robot.params.base_joints.mean(axis=0)
+            self.scene_in_meshcat = np.eye(4)
+            self.scene_in_meshcat[:2, 3] = -centroid
+            self.root = self._vis["rrr_pin"]
+            self._frame_platform = robot.model.getFrameId("platform")
+            with self._talking():
+                self._build_scene()
+                self.set_camera([centroid[0], centroid[1] - 0.45, 0.5])
+                self.display(robot.inverse_kinematics(self._pose))
+        except BaseException:
+            self.close()  # a failed start leaves no server behind
+            raise
+
+    @property
+    def pose(self) -> np.ndarray:
+        """The platform pose last shown (x [m], y [m], phi [rad]), a copy."""
+        return self._pose.copy()
+
+    # scene ------------------------------------------------------------------------------
+    def _build_scene(self) -> None:
+        from . import scene as viewer_scene
+
+        self.root.delete()
+        self.root.set_transform(self.scene_in_meshcat)
+        for geometry in self.robot.visual_model.geometryObjects:
+            node = self.root["visuals"][geometry.name]["shape"]
+            shape, material, shape_in_geometry = viewer_scene.meshcat_shape(geometry)
+            node.set_object(shape, material)
+            node.set_transform(shape_in_geometry)
+        params = self.robot.params
+        self.root["platform_triangle"].set_object(viewer_scene.platform_triangle(
+            params, _TRACE_Z, _COLORS["platform"]))
+        self.root["base_triangle"].set_object(viewer_scene.outline(
+            params.base_joints, -LINK_THICKNESS, _COLORS["base"]))
+        self.root["pose"].set_object(viewer_scene.pose_triad(params))
+
+    def show_paths(self, pose_desired=None, pose_actual=None) -> None:
+        """Draw the desired and/or actual end-effector paths, each (N, 2) or (N, 3) [m]."""
+        from . import scene as viewer_scene
+
+        with self._talking():
+            for name, poses in (("desired", pose_desired), ("actual", pose_actual)):
+                if poses is not None:
+                    xy = viewer_scene.path_xy(f"pose_{name}", poses)
+                    line = viewer_scene.trace(xy, _TRACE_Z, _COLORS[name])
+                    self.root[f"path_{name}"].set_object(line)
+
+    def set_camera(self, eye_in_world) -> None:
+        """Put the camera at `eye_in_world` (3,) [m], looking at the base centroid.
+
+        meshcat 0.3.2 has no camera-target command (Pinocchio's setCameraTarget fails with
+        it): the orbit target is meshcat's origin, which `scene_in_meshcat` puts at the base
+        centroid, and the camera is the ``/Cameras/default/rotated/<object>`` node, whose
+        parent turns meshcat's Z-up world into three.js' Y-up frame.
+        """
+        eye = self.scene_in_meshcat[:3, :3] @ as_vector("eye_in_world", eye_in_world, 3)
+        eye += self.scene_in_meshcat[:3, 3]
+        with self._talking():
+            self._vis["/Cameras/default/rotated/<object>"].set_property(
+                "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+
+    # motion ------------------------------------------------------------------------------
+    def display(self, q_active, pose=None) -> np.ndarray:
+        """Show the robot at actuated angles `q_active` (3,) [rad]; return its pose.
+
+        The forward kinematics starts from `pose` if given, else from the last pose shown,
+        so a continuous motion stays in the same assembly mode.
+        """
+        guess = self._pose if pose is None else pose
+        q = self.robot.configuration(q_active, guess)
+        self._show(q)
+        return self._pose.copy()
+
+    def _placements(self, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, self.robot.visual_model, self.visual_data)
+        visuals = [placement.homogeneous for placement in self.visual_data.oMg]
+        return visuals, data.oMf[self._frame_platform].homogeneous
+
+    def _show(self, q: np.ndarray) -> None:
+        visuals, platform = self._placements(q)
+        with self._talking():
+            for name, oMg in zip(self._names, visuals, strict=True):
+                self.root["visuals"][name].set_transform(oMg)
+            self.root["platform_triangle"].set_transform(platform)
+            self.root["pose"].set_transform(platform)
+        self._pose = self.robot.pose_of(q)
+
+    def play(self, result, speed: float = 1.0, *, loop: bool = False,
+             duration: float | None = None, fps: float = DEFAULT_FPS) -> int:
+        """Play a simulation result in real time and return the number of frames shown.
+
+        Args:
+            result: a `rrr_pin.sim.simulation.SimulationResult` or any object with `time` (N,) [s],
+                `q_a` (N, 3) [rad], `pose` (N, 3) and optionally `pose_desired` (N, 3).
+            speed: playback speed, 1.0 = real time [-].
+            loop: start again at the end, until `duration` or Ctrl-C.
+            duration: stop after this much wall-clock time [s]; None = the motion's length
+                (forever with `loop`).
+            fps: frames sent per second of wall-clock time [1/s].
+        """
+        playback = Playback.from_result(result)
+        speed = _positive("speed", speed)
+        fps = _positive("fps", fps)
+        if duration is not None:
+            duration = _positive("duration", duration, allow_zero=True)
+        self.show_paths(playback.pose_desired, playback.pose)
+
+        def configuration(index):  # only the samples shown: a 1 kHz result has thousands
+            return self.robot.configuration(playback.q_a[index], playback.pose[index])
+
+        start = time.monotonic()
+        shown = 0
+        while True:
+            elapsed = time.monotonic() - start
+            if duration is not None and elapsed >= duration:
+                break
+            motion_time = playback.time[0] + speed * elapsed
+            if motion_time > playback.time[-1] and not loop:
+                self._show(configuration(-1))
+                return shown + 1
+            self._show(configuration(playback.index_at(motion_time)))
+            shown += 1
+            time.sleep(max(0.0, start + shown / fps - time.monotonic()))
+        return shown
+
+    def record(self, result, speed: float = 1.0, *, fps: float = DEFAULT_FPS,
+               play: bool = True, repetitions: int = 1):
+        """Send the motion as a meshcat `Animation` (scrubbable in the browser) and return it.
+
+        Frames are taken every `speed / fps` seconds of motion time [s]; the animation is
+        part of `static_html()` afterwards.
+        """
+        import meshcat.animation
+
+        playback = Playback.from_result(result)
+        speed = _positive("speed", speed)
+        fps = _positive("fps", fps)
+        if not isinstance(repetitions, int) or repetitions < 1:
+            raise InvalidInput("repetitions", repetitions, "an integer >= 1")
+        self.show_paths(playback.pose_desired, playback.pose)
+        animation = meshcat.animation.Animation(default_framerate=fps)
+        n_frames = int(np.floor((playback.time[-1] - playback.time[0]) * fps / speed)) + 1
+        for frame in range(n_frames):
+            index = playback.index_at(playback.time[0] + frame * speed / fps)
+            q = self.robot.configuration(playback.q_a[index], playback.pose[index])
+            visuals, platform = self._placements(q)
+            with animation.at_frame(self.root, frame) as at:
+                for name, oMg in zip(self._names, visuals, strict=True):
+                    at["visuals"][name].set_transform(oMg)
+                at["platform_triangle"].set_transform(platform)
+                at["pose"].set_transform(platform)
+        with self._talking():
+            self._vis.set_animation(animation, play=play, repetitions=repetitions)
+        return animation
+
+    # output -----------------------------------------------------------------------------
+    def static_html(self, path: str | Path | None = None) -> str:
+        """Return the scene (and recorded animation) as one self-contained HTML page.
+
+        The page embeds the viewer's JavaScript and opens from ``file://`` without a server;
+        with `path`, it is also written there.
+        """
+        with self._talking():
+            html = self._vis.static_html()
+        if path is not None:
+            Path(path).write_text(html, encoding="utf-8")
+        return html
+
+    def jupyter_cell(self, height: int = 400):
+        """Return an IPython HTML object that shows the live viewer inline (last line of a cell)."""
+        from IPython.display import HTML
+
+        return HTML(
+            f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
+            f'<iframe src="{self.url}" style="width: 100%; height: 100%; border: none">'
+            "</iframe></div>"
+        )
+
+    def close(self) -> None:
+        """Disconnect and stop the server this viewer started (meshcat's own close() raises)."""
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+        if self.server is not None:
+            self.server.stop()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"<Viewer {getattr(self, 'url', '?')} robot={self.robot!r}>"
+
+    @contextlib.contextmanager
+    def _talking(self):
+        """Turn a server that stopped answering into a ViewerServerError."""
+        import zmq
+
+        if self._socket is None:
+            raise ViewerServerError("this viewer is closed")
+        log_path = None if self.server is None else self.server.log_path
+        try:
+            yield
+        except zmq.error.Again:
+            raise ViewerServerError(
+                f"the meshcat server did not answer within {meshcat_server.REPLY_TIMEOUT} s; "
+                "start a new Viewer", log_path) from None
+        except zmq.error.ZMQError as exc:
+            raise ViewerServerError(
+                f"the connection to the meshcat server is broken ({exc}); start a new Viewer",
+                log_path) from None
+
+
+def _positive(name: str, value, allow_zero: bool = False) -> float:
+    number = as_vector(name, [value], 1)[0]
+    if number < 0 or (number == 0 and not allow_zero):
+        raise InvalidInput(name, value, "a number >= 0" if allow_zero else "a number > 0")
+    return float(number)
