@@ -2,10 +2,11 @@
 
 from .base import Controller
 from .ctc import ComputedTorque
-from .nn_gain import NeuralGainTuning
+from .nn_gain import NeuralGainTuning, paper_initial_gains
 from .smc import HybridSlidingMode
 
 CONTROLLERS = {"ctc": ComputedTorque, "smc": HybridSlidingMode, "nn": NeuralGainTuning}
 """Controller classes by their CLI name."""
 
-__all__ = ["CONTROLLERS", "ComputedTorque", "Controller", "HybridSlidingMode", "NeuralGainTuning"]
+__all__ = ["CONTROLLERS", "ComputedTorque", "Controller", "HybridSlidingMode", "NeuralGainTuning",
+           "paper_initial_gains"]

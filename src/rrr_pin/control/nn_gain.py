@@ -22,6 +22,16 @@ def sigmoid_slope_factor(x: np.ndarray, yg: float) -> np.ndarray:
     return 1.0 / np.cosh(np.clip(yg * x, -350.0, 350.0)) ** 2
 
 
+PAPER_INITIAL_GAINS = {False: {"kp0": 800.0, "kv0": 50.0}, True: {"kp0": 500.0, "kv0": 50.0}}
+"""The paper's initial K_p [1/s^2], K_v [1/s] of the NN controller, by whether the run is
+disturbed (section 4: 800 / 50 without disturbance, 500 / 50 with)."""
+
+
+def paper_initial_gains(disturbed: bool) -> dict[str, float]:
+    """Return the paper's {"kp0", "kv0"} for an undisturbed or a disturbed run (a copy)."""
+    return dict(PAPER_INITIAL_GAINS[bool(disturbed)])
+
+
 class NeuralGainTuning(Controller):
     """The paper's proposed controller: tau = M_hat (ddq_d + f(x)) + h_hat with
     x_i = K_pi e_i + K_vi de_i and gains tuned online by one neuron per joint.
