@@ -1,4 +1,4 @@
-"""Issue 6 benchmark: `python benchmarks/bench.py [--quick] [--no-studies] [--json FILE]`.
+"""The speed benchmark: `python benchmarks/bench.py [--quick] [--no-studies] [--json FILE]`.
 
 The same as `rrr-pin bench`; the harness lives in `rrr_pin.cli.bench` so the CLI can run it.
 """

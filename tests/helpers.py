@@ -1,9 +1,17 @@
-"""Sampling and reference computations shared by the physics tests."""
+"""Sampling, reference computations and motions shared by the tests."""
+
+import shutil
+import types
 
 import numpy as np
 import pinocchio as pin
 
 from rrr_pin import RrrPinError
+
+
+def chromium_path() -> str | None:
+    """The Debian Chromium executable, or None."""
+    return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 def random_states(robot, n, seed=0, speed=2.0):
@@ -50,3 +58,13 @@ def constraint_dynamics_acceleration(robot, q_active, dq_active, tau, pose):
     tau_full = np.zeros(robot.model.nv)
     tau_full[robot.idx_active] = tau
     return robot.closures.constraint_dynamics()(q, v, tau_full)
+
+
+def circle_motion(robot, samples=64, duration=6.3):
+    """The paper's circle (23) over `duration` [s] through the IK, as a result-like object
+    (time, q_a, pose, pose_desired)."""
+    time = np.linspace(0.0, duration, samples)
+    pose = np.column_stack((0.21 - 0.01 * np.cos(time), 0.21 + 0.01 * np.sin(time),
+                            np.zeros(samples)))
+    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
+    return types.SimpleNamespace(time=time, q_a=q_a, pose=pose, pose_desired=pose.copy())

@@ -2,13 +2,12 @@
 
 import pytest
 
-from rrr_pin import Robot
 from rrr_pin.cli import bench, build_parser
 
 
-@pytest.fixture(scope="module")
-def paper():
-    return Robot.from_profile("paper")
+@pytest.fixture
+def paper(paper_robot):
+    return paper_robot
 
 
 def test_every_case_runs_and_the_table_has_ratios(paper):

@@ -8,9 +8,9 @@ from rrr_pin.sim import trajectory as T
 from rrr_pin.sim.simulation import simulate
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return Robot.from_profile("paper")
+@pytest.fixture
+def robot(paper_robot):
+    return paper_robot
 
 
 def test_exact_continuous_ctc_tracks_the_circle_to_machine_precision(robot):
@@ -73,16 +73,15 @@ def test_nn_output_is_bounded_by_psi_when_the_sigmoid_saturates(robot):
 
 @pytest.mark.parametrize("scale", [1e2, 1e6, 1e300])
 def test_compiled_nn_law_is_bounded_by_psi_too(robot, scale):
-    """The compiled law (fast_terms control_law "nn") saturates like `_command`: with
+    """The compiled law (FastTerms.control_law, LAW_NN) saturates like `_command`: with
     ddq_d = 0 the commanded acceleration M_hat^-1 (tau - h_hat) stays within Psi = 2 / Y_g."""
     ctrl = NeuralGainTuning(robot, yg=0.01)
     psi = 2 / ctrl.yg
     pose = robot.params.nominal_pose
     q_active, dq_active = robot.inverse_kinematics(pose), np.array([0.1, -0.2, 0.05])
     q_d = q_active + scale * np.array([1.0, -1.0, 0.5])
-    gains = np.concatenate((ctrl.kp, ctrl.kv, (ctrl.mu_p, ctrl.mu_v, ctrl.yg, 1.0)))
-    result = robot._fast_path().control_law("nn", gains, q_active, dq_active, pose, q_d,
-                                            np.zeros(3), np.zeros(3))
+    result = robot.fast_path.control_law(ctrl.compiled_law, ctrl.law_vector_for(1e-3), q_active,
+                                         dq_active, pose, q_d, np.zeros(3), np.zeros(3))
     assert result is not None  # the compiled law ran (no fallback)
     tau = result[0]
     M_hat, h_hat, _ = robot.terms(q_active, dq_active, pose, reference=True)

@@ -6,20 +6,10 @@ import pinocchio as pin
 import pytest
 from helpers import constraint_dynamics_acceleration, random_states
 
-from rrr_pin import Robot, RobotParams
+from rrr_pin import InvalidInput, Robot, RobotParams
 from rrr_pin.model.closure import ClosureSystem
 from rrr_pin.model.dynamics import ReducedDynamics
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return Robot.from_profile("paper")
-
-
-@pytest.fixture(scope="module")
-def vertical():
-    """The paper robot mounted vertically: gravity in the plane of motion."""
-    return Robot(RobotParams(gravity=(0.0, -9.81, 0.0)))
+from rrr_pin.model.urdf import LoopClosure
 
 
 def test_mass_matrix_is_symmetric_positive_definite(robot):
@@ -43,9 +33,7 @@ def test_mass_matrix_dot_minus_twice_coriolis_is_skew(robot):
         assert np.abs(S).max() > 1e-4  # the property is not trivially met by zeros
 
 
-@pytest.mark.parametrize("name", ["paper", "prototype"])
-def test_forward_dynamics_equals_pinocchio_constraint_dynamics(name):
-    robot = Robot.from_profile(name)
+def test_forward_dynamics_equals_pinocchio_constraint_dynamics(robot):
     rng = np.random.default_rng(12)
     for q_active, dq_active, pose in random_states(robot, 20, seed=12):
         tau = rng.uniform(-1, 1, 3)
@@ -59,11 +47,11 @@ def test_forward_dynamics_equals_pinocchio_constraint_dynamics(name):
         assert np.abs(W @ ddq_active + drift - expected).max() <= 1e-9 * np.abs(expected).max()
 
 
-def test_inverse_dynamics_inverts_forward_dynamics(vertical):
-    for q_active, dq_active, pose in random_states(vertical, 10, seed=13):
+def test_inverse_dynamics_inverts_forward_dynamics(vertical_robot):
+    for q_active, dq_active, pose in random_states(vertical_robot, 10, seed=13):
         tau = np.array([0.3, -0.1, 0.2])
-        ddq = vertical.forward_dynamics(q_active, dq_active, tau, pose)
-        assert vertical.inverse_dynamics(q_active, dq_active, ddq, pose) == pytest.approx(
+        ddq = vertical_robot.forward_dynamics(q_active, dq_active, tau, pose)
+        assert vertical_robot.inverse_dynamics(q_active, dq_active, ddq, pose) == pytest.approx(
             tau, abs=1e-12
         )
 
@@ -76,17 +64,17 @@ def _fd_mass_matrix_gradient(robot, q_active, pose, h=1e-5):
     ]
 
 
-def test_bias_equals_lagrange_equations_from_finite_differences(vertical):
+def test_bias_equals_lagrange_equations_from_finite_differences(vertical_robot):
     """h = (dM/dt) dq - 1/2 d(dq^T M dq)/dq + dV/dq, with M and V differentiated numerically."""
     h_step = 1e-5
-    for q_active, dq_active, pose in random_states(vertical, 5, seed=14):
-        dM = _fd_mass_matrix_gradient(vertical, q_active, pose, h_step)
+    for q_active, dq_active, pose in random_states(vertical_robot, 5, seed=14):
+        dM = _fd_mass_matrix_gradient(vertical_robot, q_active, pose, h_step)
         M_dot = sum(dq_active[k] * dM[k] for k in range(3))
         dT = np.array([0.5 * dq_active @ dM[k] @ dq_active for k in range(3)])
 
         def potential(qa, pose=pose):
-            q = vertical.configuration(qa, pose)
-            return pin.computePotentialEnergy(vertical.model, vertical.data, q)
+            q = vertical_robot.configuration(qa, pose)
+            return pin.computePotentialEnergy(vertical_robot.model, vertical_robot.data, q)
 
         dV = np.array(
             [
@@ -95,15 +83,15 @@ def test_bias_equals_lagrange_equations_from_finite_differences(vertical):
             ]
         )
         expected = M_dot @ dq_active - dT + dV
-        bias = vertical.bias(q_active, dq_active, pose)
+        bias = vertical_robot.bias(q_active, dq_active, pose)
         assert np.abs(bias - expected).max() <= 1e-6 * np.abs(expected).max()
-        assert vertical.gravity_torque(q_active, pose) == pytest.approx(dV, rel=1e-6)
+        assert vertical_robot.gravity_torque(q_active, pose) == pytest.approx(dV, rel=1e-6)
 
 
-def test_gravity_exerts_no_torque_in_horizontal_mounting(robot, vertical):
+def test_gravity_exerts_no_torque_in_horizontal_mounting(robot, vertical_robot):
     for q_active, _, pose in random_states(robot, 5, seed=15):
         assert np.abs(robot.gravity_torque(q_active, pose)).max() < 1e-15
-        assert np.abs(vertical.gravity_torque(q_active, pose)).max() > 0.05
+        assert np.abs(vertical_robot.gravity_torque(q_active, pose)).max() > 0.05
 
 
 def _rk4_energy_drift(robot, q_active, dq_active, pose, duration, dt):
@@ -163,9 +151,10 @@ def test_generic_reduction_is_plain_pinocchio_without_closures():
     for _ in range(10):
         q, v, tau = rng.uniform(-2, 2, (3, model.nv))
         assert reduced.closures.projection(q) == pytest.approx(np.eye(model.nv))
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        assert reduced.mass_matrix(q) == pytest.approx(M, rel=1e-14)
+        M = reduced.mass_matrix(q)
+        # pin.crba fills the upper triangle; the lower one is its mirror
+        assert np.triu(M) == pytest.approx(np.triu(pin.crba(model, data, q)), rel=1e-14)
+        assert np.array_equal(M, M.T)
         assert reduced.bias(q, v) == pytest.approx(
             pin.nonLinearEffects(model, data, q, v), rel=1e-14
         )
@@ -176,10 +165,10 @@ def test_generic_reduction_is_plain_pinocchio_without_closures():
         assert reduced.coriolis_matrix(q, v) == pytest.approx(C, rel=1e-14)
 
 
-def test_closure_split_must_be_square(robot):
-    with pytest.raises(ValueError, match="split must make J_d square"):
+def test_closure_split_must_be_square(paper_robot):
+    robot = paper_robot
+    with pytest.raises(InvalidInput, match="so that J_d is square; it leaves 7"):
         ClosureSystem(robot.model, robot.closures.closures, robot.idx_active[:2])
-    with pytest.raises(ValueError, match="names frame 'nowhere'"):
-        from rrr_pin.model.urdf import LoopClosure
-
+    with pytest.raises(InvalidInput, match="closure 'c' frame: expected a frame of the model, "
+                       "got 'nowhere'"):
         ClosureSystem(robot.model, [LoopClosure("c", "tip_1", "nowhere", ("x",))], [0])

@@ -6,7 +6,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import require
 from helpers import random_states
 
 from rrr_pin import InvalidInput, LinkParams, Robot, RobotParams, profile
@@ -24,31 +23,27 @@ from rrr_pin.sim import trajectory
 
 try:
     import mujoco
-except ImportError:  # the dev extra is missing: skip here, fail under CI (conftest.require)
+except ImportError:  # the dev extra is missing: the requires marker skips (fails under CI)
     mujoco = None
 
+pytestmark = pytest.mark.requires("mujoco")
 
 MUJOCO_WARNINGS = []
 """What MuJoCo warned about (collected: its default handler writes MUJOCO_LOG.TXT in the cwd)."""
 
 
 @pytest.fixture(autouse=True)
-def _needs_mujoco():
-    require(mujoco is not None, "mujoco not installed (pip install -e '.[dev]')")
+def _collect_mujoco_warnings():
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(MUJOCO_WARNINGS.append)
     yield
     mujoco.set_mju_user_warning(previous)
 
 
-PROFILES = ["paper", "prototype"]
-VERTICAL = RobotParams(gravity=(0.0, -9.81, 0.0), name="vertical")
-"""Mounted vertically: gravity in the plane of motion, so it exerts joint torques."""
-
-
-@pytest.fixture(scope="module", params=PROFILES + ["vertical"])
-def robot(request):
-    return Robot(VERTICAL) if request.param == "vertical" else Robot.from_profile(request.param)
+@pytest.fixture(scope="module", params=["paper", "prototype", "vertical"])
+def any_mounting(request):
+    """Both profiles, and the paper's mounted vertically (gravity exerts joint torques)."""
+    return request.getfixturevalue(f"{request.param}_robot")
 
 
 def _mujoco_model(params):
@@ -85,7 +80,7 @@ def test_mjcf_structure_follows_the_issue():
     assert [m.get("joint") for m in root.find("actuator")] == ["theta_1", "theta_2", "theta_3"]
 
 
-@pytest.mark.parametrize("name", PROFILES)
+@pytest.mark.parametrize("name", ["paper", "prototype"])
 def test_mujoco_compiles_with_same_inertia_and_closures(name):
     params = profile(name)
     model = _mujoco_model(params)
@@ -105,63 +100,61 @@ def test_mujoco_urdf_import_loses_the_closure_frames():
     assert not bodies & {"tip_1", "vertex_1"} and model.nsite == 0 and model.neq == 0
 
 
-def test_sites_coincide_in_assembled_configurations(robot):
-    model = _mujoco_model(robot.params)
+def test_sites_coincide_in_assembled_configurations(any_mounting):
+    model = _mujoco_model(any_mounting.params)
     data = mujoco.MjData(model)
-    for q_a, dq_a, pose in random_states(robot, 5, seed=3):
-        q, v = robot.configuration(q_a, pose), robot.velocity(q_a, dq_a, pose)
-        _set_mujoco_state(model, data, robot, q, v, np.zeros(3))
+    for q_a, dq_a, pose in random_states(any_mounting, 5, seed=3):
+        q, v = any_mounting.configuration(q_a, pose), any_mounting.velocity(q_a, dq_a, pose)
+        _set_mujoco_state(model, data, any_mounting, q, v, np.zeros(3))
         mujoco.mj_forward(model, data)
         for i in (1, 2, 3):
             tip, vertex = (data.site(f"{n}_{i}").xpos for n in ("tip", "vertex"))
             assert np.linalg.norm(tip - vertex) < 1e-12
-        pin.framesForwardKinematics(robot.model, robot.data, q)
-        expected = robot.data.oMf[robot.model.getFrameId("vertex_2")].translation
+        pin.framesForwardKinematics(any_mounting.model, any_mounting.data, q)
+        expected = any_mounting.data.oMf[any_mounting.model.getFrameId("vertex_2")].translation
         assert data.site("vertex_2").xpos == pytest.approx(expected, abs=1e-12)
 
 
-def test_mujoco_forward_dynamics_agree_with_ours(robot):
+def test_mujoco_forward_dynamics_agree_with_ours(any_mounting):
     """qacc of the actuated joints from MuJoCo's soft closures vs M_hat^-1 (tau - h_hat)."""
-    model = _mujoco_model(robot.params)
+    model = _mujoco_model(any_mounting.params)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(11)
     dofs = _active_dofs(model)
     worst = 0.0
-    for q_a, dq_a, pose in random_states(robot, 8, seed=5):
+    for q_a, dq_a, pose in random_states(any_mounting, 8, seed=5):
         tau = rng.uniform(-1.0, 1.0, 3)
-        q, v = robot.configuration(q_a, pose), robot.velocity(q_a, dq_a, pose)
-        _set_mujoco_state(model, data, robot, q, v, tau)
+        q, v = any_mounting.configuration(q_a, pose), any_mounting.velocity(q_a, dq_a, pose)
+        _set_mujoco_state(model, data, any_mounting, q, v, tau)
         mujoco.mj_forward(model, data)
-        ours = robot.forward_dynamics(q_a, dq_a, tau, pose)
+        ours = any_mounting.forward_dynamics(q_a, dq_a, tau, pose)
         worst = max(worst, np.linalg.norm(data.qacc[dofs] - ours) / np.linalg.norm(ours))
     assert worst < 1e-3
 
 
-def test_mujoco_dynamics_check_detects_a_wrong_mass():
+def test_mujoco_dynamics_check_detects_a_wrong_mass(paper_robot):
     """The comparison above is sensitive: masses and inertias 5 % heavier (every link and the
     platform, `with_inertia_error(0.05)`) show up well above its 1e-3 tolerance."""
-    robot = Robot.from_profile("paper")
     heavier = RobotParams().with_inertia_error(0.05)
     model = _mujoco_model(heavier)
     data = mujoco.MjData(model)
-    q_a, dq_a, pose = next(random_states(robot, 1, seed=2))
+    q_a, dq_a, pose = next(random_states(paper_robot, 1, seed=2))
     tau = np.array([0.3, -0.2, 0.1])
-    _set_mujoco_state(model, data, robot, robot.configuration(q_a, pose),
-                      robot.velocity(q_a, dq_a, pose), tau)
+    _set_mujoco_state(model, data, paper_robot, paper_robot.configuration(q_a, pose),
+                      paper_robot.velocity(q_a, dq_a, pose), tau)
     mujoco.mj_forward(model, data)
-    ours = robot.forward_dynamics(q_a, dq_a, tau, pose)
+    ours = paper_robot.forward_dynamics(q_a, dq_a, tau, pose)
     assert np.linalg.norm(data.qacc[_active_dofs(model)] - ours) / np.linalg.norm(ours) > 1e-2
 
 
-def test_ctc_with_mujoco_plant_tracks_the_circle():
+def test_ctc_with_mujoco_plant_tracks_the_circle(paper_robot):
     """ComputedTorque on our model, MuJoCo as the plant, the paper's circle at 1 kHz."""
-    robot = Robot.from_profile("paper")
-    plant = MujocoPlant(robot.params)
-    controller = ComputedTorque(robot)
+    plant = MujocoPlant(paper_robot.params)
+    controller = ComputedTorque(paper_robot)
     path = trajectory.circle()
     dt = 1e-3
     times = trajectory.time_grid(path.duration, 1.0 / dt)
-    ref = trajectory.sample(robot, path, times)
+    ref = trajectory.sample(paper_robot, path, times)
     plant.reset(ref.q[0], ref.dq[0], ref.pose[0])
     controller.reset(ref.pose[0])
     error, pose_error, tau_gap, tau_size, plant_x, closure = [], [], [], [], [], 0.0
@@ -174,7 +167,7 @@ def test_ctc_with_mujoco_plant_tracks_the_circle():
         pose_error.append(np.abs(ref.pose[k] - state.pose).max())
         plant_x.append(state.pose[0])
         if k % 10 == 0:  # the torque our inverse dynamics predicts along the reference
-            tau_model = robot.inverse_dynamics(ref.q[k], ref.dq[k], ref.ddq[k], ref.pose[k])
+            tau_model = paper_robot.inverse_dynamics(ref.q[k], ref.dq[k], ref.ddq[k], ref.pose[k])
             tau_gap.append(np.abs(tau - tau_model).max())
             tau_size.append(np.abs(tau_model).max())
         closure = max(closure, state.closure_error)
@@ -196,31 +189,29 @@ def plant():
     return MujocoPlant()
 
 
-def test_plant_conserves_energy_without_torque(plant):
+def test_plant_conserves_energy_without_torque(paper_robot, plant):
     """No damping, no gravity torque: kinetic energy stays (measured drift 1.4e-7)."""
-    robot = Robot.from_profile("paper")
     pose = np.array([0.21, 0.21, 0.0])
-    q_a, dq_a = robot.inverse_kinematics(pose), np.array([1.0, -0.5, 0.3])
+    q_a, dq_a = paper_robot.inverse_kinematics(pose), np.array([1.0, -0.5, 0.3])
     plant.reset(q_a, dq_a, pose)
     for _ in range(200):
         state = plant.step(np.zeros(3), 1e-3)
     assert np.abs(state.q_active - q_a).max() > 0.05  # it moved
-    energy = robot.kinetic_energy(state.q_active, state.dq_active, state.pose)
-    assert energy == pytest.approx(robot.kinetic_energy(q_a, dq_a, pose), rel=1e-5)
+    energy = paper_robot.kinetic_energy(state.q_active, state.dq_active, state.pose)
+    assert energy == pytest.approx(paper_robot.kinetic_energy(q_a, dq_a, pose), rel=1e-5)
     assert state.closure_error < 1e-8
 
 
-def test_plant_follows_our_reduced_dynamics(plant):
+def test_plant_follows_our_reduced_dynamics(paper_robot, plant):
     """Constant torques for 0.2 s: MuJoCo's state vs RK4 on M_hat q'' + h_hat = tau."""
-    robot = Robot.from_profile("paper")
     pose = np.array([0.21, 0.21, 0.0])
     tau = np.array([0.1, -0.05, 0.02])
-    q, dq = robot.inverse_kinematics(pose), np.zeros(3)
+    q, dq = paper_robot.inverse_kinematics(pose), np.zeros(3)
     plant.reset(q, dq, pose)
     q0, h = q.copy(), 1e-3
 
     def f(q_, dq_):
-        return dq_, robot.forward_dynamics(q_, dq_, tau, pose)
+        return dq_, paper_robot.forward_dynamics(q_, dq_, tau, pose)
 
     for _ in range(200):
         state = plant.step(tau, h)
@@ -236,10 +227,9 @@ def test_plant_follows_our_reduced_dynamics(plant):
     assert state.time == pytest.approx(0.2)
 
 
-def test_plant_instability_is_an_error_until_reset(plant):
-    robot = Robot.from_profile("paper")
-    pose = robot.params.nominal_pose
-    plant.reset(robot.inverse_kinematics(pose), pose=pose)
+def test_plant_instability_is_an_error_until_reset(paper_robot, plant):
+    pose = paper_robot.params.nominal_pose
+    plant.reset(paper_robot.inverse_kinematics(pose), pose=pose)
     with pytest.raises(InvalidInput, match=r"\|tau\|"):
         plant.step([1e12, 0, 0], 1e-3)  # MuJoCo would zero such a control silently
     MUJOCO_WARNINGS.clear()
@@ -248,7 +238,7 @@ def test_plant_instability_is_an_error_until_reset(plant):
     assert any("unstable" in w for w in MUJOCO_WARNINGS)
     with pytest.raises(MujocoError, match="reset"):
         plant.step([0, 0, 0], 1e-3)
-    plant.reset(robot.inverse_kinematics(pose), pose=pose)
+    plant.reset(paper_robot.inverse_kinematics(pose), pose=pose)
     assert plant.step([0, 0, 0], 1e-3).time == pytest.approx(1e-3)
 
 
@@ -278,13 +268,13 @@ def mjcf_file(tmp_path_factory):
     return write_mjcf(profile("paper"), tmp_path_factory.mktemp("mjcf") / "rrr_paper.xml")
 
 
-def test_pinocchio_reads_the_whole_tree_from_mjcf(mjcf_file):
-    robot = Robot.from_profile("paper")
+def test_pinocchio_reads_the_whole_tree_from_mjcf(paper_robot, mjcf_file):
     model = pin.buildModelFromMJCF(str(mjcf_file))
     assert (model.nq, model.nv) == (9, 9)
-    assert sorted(model.names[1:]) == sorted(robot.model.names[1:])
+    ours_model = paper_robot.model
+    assert sorted(model.names[1:]) == sorted(ours_model.names[1:])
     for name in ("active_1", "distal_3", "platform"):
-        ours = robot.model.inertias[robot.model.frames[robot.model.getFrameId(name)].parentJoint]
+        ours = ours_model.inertias[ours_model.frames[ours_model.getFrameId(name)].parentJoint]
         theirs = model.inertias[model.frames[model.getFrameId(name)].parentJoint]
         assert theirs.mass == pytest.approx(ours.mass, abs=1e-8)
         assert theirs.lever == pytest.approx(ours.lever, abs=1e-12)
@@ -293,9 +283,8 @@ def test_pinocchio_reads_the_whole_tree_from_mjcf(mjcf_file):
         assert model.existFrame(frame)
 
 
-def test_pinocchio_mjcf_closures_give_our_dynamics(mjcf_file):
+def test_pinocchio_mjcf_closures_give_our_dynamics(paper_robot, mjcf_file):
     """pin's parsed connect constraints + constraintDynamics == our reduced dynamics."""
-    robot = Robot.from_profile("paper")
     model, constraints = pin.buildModelAndLegacyConstraintsFromMJCF(str(mjcf_file))
     assert len(constraints) == 3
     _, point_anchors, frame_anchors = pin.buildModelAndConstraintsFromMJCF(str(mjcf_file))
@@ -310,15 +299,15 @@ def test_pinocchio_mjcf_closures_give_our_dynamics(mjcf_file):
     pin.initConstraintDynamics(model, data, constraints, datas)
     active = [model.joints[model.getJointId(f"theta_{i}")].idx_v for i in (1, 2, 3)]
     rng = np.random.default_rng(4)
-    for q_a, dq_a, pose in random_states(robot, 5, seed=9):
+    for q_a, dq_a, pose in random_states(paper_robot, 5, seed=9):
         tau = rng.uniform(-1, 1, 3)
-        q = _remap(robot, model, robot.configuration(q_a, pose))
-        v = _remap(robot, model, robot.velocity(q_a, dq_a, pose))
+        q = _remap(paper_robot, model, paper_robot.configuration(q_a, pose))
+        v = _remap(paper_robot, model, paper_robot.velocity(q_a, dq_a, pose))
         tau_full = np.zeros(model.nv)
         tau_full[active] = tau
         settings = pin.ProximalSettings(1e-14, 1e-12, 50)
         ddq = pin.constraintDynamics(model, data, q, v, tau_full, constraints, datas, settings)
-        ours = robot.forward_dynamics(q_a, dq_a, tau, pose)
+        ours = paper_robot.forward_dynamics(q_a, dq_a, tau, pose)
         assert ddq[active] == pytest.approx(ours, rel=1e-7, abs=1e-9)
 
 

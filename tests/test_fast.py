@@ -18,11 +18,6 @@ from rrr_pin.fast import kernels as fast
 from rrr_pin.model import kinematics as kin
 
 
-@pytest.fixture(scope="module", params=["paper", "prototype"])
-def robot(request):
-    return Robot.from_profile(request.param)
-
-
 def _close(a, b, rel):
     return np.abs(a - b).max() <= rel * max(np.abs(b).max(), 1e-300)
 
@@ -63,17 +58,17 @@ def test_vertical_mounting_gravity_matches_reference():
 
 def test_work_vector_holds_the_reference_projection_and_drift(robot):
     """W and W-dot dq_a of the kernel equal closure.ClosureSystem's (Pinocchio Jacobians)."""
-    terms = robot._fast_path().terms
+    fast_path = robot.fast_path
     for q_active, dq_active, pose in random_states(robot, 20, seed=35):
         robot.terms(q_active, dq_active, pose)
-        work = terms.work
+        work = fast_path.work
         q = robot.configuration(q_active, pose)
         W, v, drift = robot.closures.projection_and_drift(q, dq_active)
-        assert work[fast._W_Q:fast._W_Q + 9] == pytest.approx(q, abs=1e-14)
-        W_fast = work[fast._W_W:fast._W_W + 27].reshape(9, 3)
+        assert work[fast.W_Q:fast.W_Q + 9] == pytest.approx(q, abs=1e-14)
+        W_fast = work[fast.W_W:fast.W_W + 27].reshape(9, 3)
         assert _close(W_fast, W, 1e-12)
-        assert _close(work[fast._W_V:fast._W_V + 9], v, 1e-12)
-        assert _close(work[fast._W_DRIFT:fast._W_DRIFT + 9], drift, 1e-11)
+        assert _close(work[fast.W_V:fast.W_V + 9], v, 1e-12)
+        assert _close(work[fast.W_DRIFT:fast.W_DRIFT + 9], drift, 1e-11)
 
 
 def test_forward_kinematics_equals_reference(robot):
@@ -114,9 +109,9 @@ def _parallel_singular_pose(robot):
     return np.array([0.21, 0.21, brentq(det_a, 0.85, 0.95, xtol=1e-15)])
 
 
-@pytest.fixture(scope="module")
-def paper():
-    return Robot.from_profile("paper")
+@pytest.fixture
+def paper(paper_robot):
+    return paper_robot
 
 
 def test_parallel_singularity_raises_like_reference(paper):
@@ -222,6 +217,4 @@ def test_a_joint_order_the_kernels_do_not_fit_falls_back_to_the_reference():
     robot = Robot.from_profile("paper")
     robot.idx_passive = robot.idx_passive.copy()
     robot.idx_passive[[0, 1]] = robot.idx_passive[[1, 0]]  # as another URDF order would be
-    fast = robot._fast_path()  # RrrPinError inside FastTerms: no crash, the numpy path
-    assert not hasattr(fast, "control_law")
-    assert fast.terms.keywords == {"reference": True}
+    assert robot.fast_path is None  # RrrPinError inside FastTerms: no crash, the numpy path

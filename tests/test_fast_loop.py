@@ -10,7 +10,7 @@ from rrr_pin.control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
 from rrr_pin.errors import GainOverflow
 from rrr_pin.fast import kernels as fast
 from rrr_pin.fast import loop as fast_loop
-from rrr_pin.sim.simulation import (
+from rrr_pin.sim import (
     GaussianDisturbance,
     SimulationError,
     SinusoidalDisturbance,
@@ -18,45 +18,31 @@ from rrr_pin.sim.simulation import (
 )
 from rrr_pin.sim.trajectory import circle, sample
 
-
-class PythonLoopCTC(ComputedTorque):
-    """The same law, but a subclass: `simulate` then keeps its Python loop."""
+LAWS = {"ctc": ComputedTorque, "smc": HybridSlidingMode, "nn": NeuralGainTuning}
 
 
-class PythonLoopSMC(HybridSlidingMode):
-    """HybridSlidingMode kept on the Python loop."""
-
-
-class PythonLoopNN(NeuralGainTuning):
-    """NeuralGainTuning kept on the Python loop."""
-
-
-LAWS = {"ctc": (ComputedTorque, PythonLoopCTC), "smc": (HybridSlidingMode, PythonLoopSMC),
-        "nn": (NeuralGainTuning, PythonLoopNN)}
-
-
-@pytest.fixture(scope="module")
-def paper():
-    return Robot.from_profile("paper")
+@pytest.fixture
+def paper(paper_robot):
+    return paper_robot
 
 
 @pytest.mark.parametrize("gravity", [(0.0, 0.0, -9.81), (0.0, -9.81, 0.0), (0.3, -9.7, -1.0)])
 def test_closed_form_tree_equals_pinocchio(gravity):
     robot = Robot(RobotParams(gravity=gravity))
-    work = robot._fast_path().terms.work.copy()
+    work = robot.fast_path.work.copy()
     dyn = fast.inertia_vector(robot.params)
     data = robot.model.createData()
     M_tree, nle_tree = np.zeros((9, 9)), np.zeros(9)
     for q_active, dq_active, pose in random_states(robot, 20, seed=40):
         assert fast.assemble_kernel(work, q_active, dq_active, pose) == fast.OK
-        q, v = work[fast._W_Q:fast._W_Q + 9], work[fast._W_V:fast._W_V + 9]
+        q, v = work[fast.W_Q:fast.W_Q + 9], work[fast.W_V:fast.W_V + 9]
         fast.tree_terms_kernel(work, dyn, M_tree, nle_tree)
         M = pin.crba(robot.model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         nle = pin.nonLinearEffects(robot.model, data, q, v)
         assert np.abs(M_tree - M).max() <= 1e-14 * np.abs(M).max()
         assert np.abs(nle_tree - nle).max() <= 1e-13 * np.abs(nle).max()
-    assert fast_loop.tree_matches_pinocchio(robot)
+    assert fast_loop.tree_matches_pinocchio(robot, robot.fast_path)
 
 
 def _compare(fast_result, python_result, rel=1e-9, gain_rel=1e-12):
@@ -91,15 +77,14 @@ def test_compiled_loop_equals_python_loop(paper, case, law):
     model = Robot(plant.params.with_inertia_error(model_error)) if model_error else plant
     gains = case.pop("gains", {}).get(law, {})
     kwargs = {"duration": 0.4, **case}
-    compiled_kind, python_kind = LAWS[law]
-    fast_ctrl, python_ctrl = compiled_kind(model, **gains), python_kind(model, **gains)
-    fast_run = simulate(plant, fast_ctrl, circle(), **kwargs)
-    python_run = simulate(plant, python_ctrl, circle(), **kwargs)
+    fast_ctrl, python_ctrl = LAWS[law](model, **gains), LAWS[law](model, **gains)
+    fast_run = simulate(plant, fast_ctrl, circle(), compiled=True, **kwargs)
+    python_run = simulate(plant, python_ctrl, circle(), compiled=False, **kwargs)
     assert fast_run.info["compiled_loop"] and not python_run.info["compiled_loop"]
     _compare(fast_run, python_run)
     assert np.abs(fast_run.q_a - fast_run.q_d).max() < 0.05  # it does track
     # the controller is left as the Python loop leaves it (FK warm start, NN gains updated)
-    assert fast_ctrl._pose == pytest.approx(python_ctrl._pose, abs=1e-12)
+    assert fast_ctrl.pose == pytest.approx(python_ctrl.pose, abs=1e-12)
     for name, value in python_ctrl.gains.items():
         assert fast_ctrl.gains[name] == pytest.approx(value, rel=1e-12)
     if law == "nn":  # the gains adapt, and the log holds those tau was computed with
@@ -130,7 +115,7 @@ def test_nn_gain_overflow_raises_as_in_python_loop(paper):
             simulate(paper, NeuralGainTuning(paper, **gains), circle(), **kwargs)
     with pytest.raises(GainOverflow, match="nn gain update overflowed") as python_info:
         with np.errstate(over="ignore"):
-            simulate(paper, PythonLoopNN(paper, **gains), circle(), **kwargs)
+            simulate(paper, NeuralGainTuning(paper, **gains), circle(), compiled=False, **kwargs)
     assert str(fast_info.value) == str(python_info.value)
     error = fast_info.value  # the gains and errors that overflowed, not a blamed input
     assert not isinstance(error, InvalidInput)
@@ -141,16 +126,16 @@ def test_nn_gain_overflow_raises_as_in_python_loop(paper):
 @pytest.mark.parametrize("law", sorted(LAWS))
 def test_compiled_loop_stops_like_python_loop(paper, law):
     """A torque limit hit mid-run: the compiled loop hands over and the error is the same."""
-    compiled_kind, python_kind = LAWS[law]
-    free = simulate(paper, compiled_kind(paper), circle(), duration=0.3)
+    kind = LAWS[law]
+    free = simulate(paper, kind(paper), circle(), duration=0.3)
     peak = np.maximum.accumulate(np.abs(free.tau).max(axis=1))
     k = int(np.argmax(peak > peak[len(peak) // 3]))  # first new peak after a third of the run
     assert k > 0
     kwargs = {"duration": 0.3, "torque_limit": float(peak[len(peak) // 3])}
     with pytest.raises(SimulationError, match="exceeds the limit") as fast_info:
-        simulate(paper, compiled_kind(paper), circle(), **kwargs)
+        simulate(paper, kind(paper), circle(), compiled=True, **kwargs)
     with pytest.raises(SimulationError, match="exceeds the limit") as python_info:
-        simulate(paper, python_kind(paper), circle(), **kwargs)
+        simulate(paper, kind(paper), circle(), compiled=False, **kwargs)
     assert fast_info.value.time == python_info.value.time == free.time[k]
 
 
@@ -162,7 +147,7 @@ FUSED = {"ctc": {"kp": [900.0, 1000.0, 1100.0]},
 @pytest.mark.parametrize("law", sorted(FUSED))
 def test_fused_law_equals_generic_law(paper, law):
     rng = np.random.default_rng(41)
-    kind = LAWS[law][0]
+    kind = LAWS[law]
     fused, generic = kind(paper, **FUSED[law]), kind(paper, **FUSED[law])
     fused._command = lambda *_: pytest.fail("the numpy law ran, not the compiled one")
     inside = outside = False
@@ -176,7 +161,7 @@ def test_fused_law_equals_generic_law(paper, law):
         tau = fused.compute(q_active, dq_active, q_d, dq_d, ddq_d)
         expected = generic.generic_compute(q_active, dq_active, q_d, dq_d, ddq_d)
         assert np.abs(tau - expected).max() <= 1e-12 * np.abs(expected).max()
-        assert fused._pose == pytest.approx(generic._pose, abs=1e-14)
+        assert fused.pose == pytest.approx(generic.pose, abs=1e-14)
         if law == "smc":
             s = (dq_d - dq_active) + fused.lam * (q_d - q_active)
             inside |= bool(np.any(np.abs(s) < fused.psi))
@@ -190,7 +175,7 @@ def test_fused_law_equals_generic_law(paper, law):
 
 @pytest.mark.parametrize("law", sorted(LAWS))
 def test_fused_law_falls_back_for_odd_inputs(paper, law):
-    ctrl = LAWS[law][0](paper)
+    ctrl = LAWS[law](paper)
     pose = paper.params.nominal_pose
     q_active = paper.inverse_kinematics(pose)
     expected = ctrl.compute(q_active, np.zeros(3), q_active + 0.01, np.zeros(3), np.zeros(3))
@@ -210,6 +195,8 @@ def test_the_compiled_loop_refuses_a_misshapen_disturbance(paper):
     pose = ref.pose[0]
     controller.reset(pose)
     for bad in (np.zeros((11, 2)), np.zeros((10, 3)), np.full((11, 3), np.nan)):
+        state = np.concatenate([ref.q[0], ref.dq[0], pose, pose])
         with pytest.raises(InvalidInput, match=r"disturbance: expected finite torques of shape"):
-            fast_loop.simulate_compiled(paper, controller, ref, ref.q[0], ref.dq[0], pose, bad,
-                                        1e-3, 1, None, 1e-3)
+            fast_loop.closed_loop(paper, paper.fast_path, paper, paper.fast_path,
+                                  controller.compiled_law, controller.law_vector_for(1e-3), ref,
+                                  state, bad, 1e-3, 1)

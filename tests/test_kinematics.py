@@ -6,7 +6,6 @@ from scipy.optimize import brentq
 from rrr_pin import (
     ForwardKinematicsError,
     InvalidInput,
-    Robot,
     RobotParams,
     SingularConfiguration,
     UnreachablePose,
@@ -16,15 +15,10 @@ from rrr_pin.model import kinematics as kin
 NOMINAL = np.array([0.21, 0.21, 0.0])
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return Robot.from_profile("paper")
-
-
-def test_nominal_ik_matches_design(robot):
-    theta = robot.inverse_kinematics(NOMINAL)
+def test_nominal_ik_matches_design(paper_robot):
+    theta = paper_robot.inverse_kinematics(NOMINAL)
     assert np.degrees(theta) == pytest.approx([13.63, 100.82, -142.03], abs=5e-3)
-    beta = kin.passive_angles(robot.params, theta, NOMINAL)
+    beta = kin.passive_angles(paper_robot.params, theta, NOMINAL)
     assert np.all((beta > 0) & (beta < np.pi))
 
 
@@ -45,19 +39,20 @@ def test_working_mode_selects_elbow_branch():
 
 def test_ik_fk_round_trip(robot):
     for q_active, _, pose in random_states(robot, 30, seed=2):
-        assert robot.forward_kinematics(q_active, guess=NOMINAL) == pytest.approx(pose, abs=1e-12)
+        nominal = robot.params.nominal_pose
+        assert robot.forward_kinematics(q_active, guess=nominal) == pytest.approx(pose, abs=1e-12)
         assert robot.inverse_kinematics(robot.forward_kinematics(q_active)) == pytest.approx(
             q_active, abs=1e-12
         )
 
 
-def test_fk_converges_to_the_assembly_mode_nearest_the_guess(robot):
-    q_active = robot.inverse_kinematics(NOMINAL)
+def test_fk_converges_to_the_assembly_mode_nearest_the_guess(paper_robot):
+    q_active = paper_robot.inverse_kinematics(NOMINAL)
     # a second assembly mode of the same actuated angles, found far from the nominal one
     other = None
     for guess in np.random.default_rng(0).uniform([0.05, 0.05, -2], [0.45, 0.4, 2], (200, 3)):
         try:
-            pose = robot.forward_kinematics(q_active, guess=guess)
+            pose = paper_robot.forward_kinematics(q_active, guess=guess)
         except (ForwardKinematicsError, SingularConfiguration):
             continue
         if np.linalg.norm(pose - NOMINAL) > 1e-3:
@@ -66,7 +61,8 @@ def test_fk_converges_to_the_assembly_mode_nearest_the_guess(robot):
     assert other is not None, "expected a second assembly mode"
     for target in (NOMINAL, other):
         nudge = target + np.array([0.003, -0.002, 0.02])
-        assert robot.forward_kinematics(q_active, guess=nudge) == pytest.approx(target, abs=1e-12)
+        pose = paper_robot.forward_kinematics(q_active, guess=nudge)
+        assert pose == pytest.approx(target, abs=1e-12)
 
 
 def test_closure_residual_vanishes_on_assembled_configurations(robot):
@@ -141,57 +137,57 @@ def test_joint_motion_inverts_the_pose_map(robot):
         assert dq_out == pytest.approx(dq_active, abs=1e-10)
 
 
-def test_unreachable_pose_names_limb_and_interval(robot):
+def test_unreachable_pose_names_limb_and_interval(paper_robot):
     with pytest.raises(
         UnreachablePose, match=r"limb 1 needs \|A1B1\| = 0\.587.*\[0\.0833, 0\.4167\]"
     ):
-        robot.inverse_kinematics([0.5, 0.5, 0.0])
+        paper_robot.inverse_kinematics([0.5, 0.5, 0.0])
     try:
-        robot.inverse_kinematics([0.5, 0.5, 0.0])
+        paper_robot.inverse_kinematics([0.5, 0.5, 0.0])
     except UnreachablePose as exc:
         assert exc.limb == 1 and exc.allowed == pytest.approx((0.0833, 0.4167))
 
 
-def test_serial_singularity_is_detected_at_a_stretched_limb(robot):
+def test_serial_singularity_is_detected_at_a_stretched_limb(paper_robot):
     # put vertex 1 at full reach l1 + l2 from A1 (limb 1 stretched): beta_1 = 0
-    reach = robot.params.reach[1]
+    reach = paper_robot.params.reach[1]
     direction = np.array([np.cos(0.9), np.sin(0.9)])
-    offset = robot.params.platform.circumradius * np.array(
+    offset = paper_robot.params.platform.circumradius * np.array(
         [np.cos(np.radians(210)), np.sin(np.radians(210))]
     )
     pose = np.array([*(reach * direction - offset), 0.0])
-    q_active = robot.inverse_kinematics(pose)
-    measure = robot.singularity(q_active, pose)
+    q_active = paper_robot.inverse_kinematics(pose)
+    measure = paper_robot.singularity(q_active, pose)
     assert measure.serial < 1e-6 and measure.is_singular
     with pytest.raises(SingularConfiguration, match="serial singularity"):
-        robot.joint_motion(pose, np.zeros(3), np.zeros(3))
+        paper_robot.joint_motion(pose, np.zeros(3), np.zeros(3))
 
 
-def test_parallel_singularity_is_detected(robot):
+def test_parallel_singularity_is_detected(paper_robot):
     # along phi at the circle centre, det A changes sign between 0.85 and 0.95 rad
     def det_a(phi):
         pose = np.array([0.21, 0.21, phi])
-        return np.linalg.det(
-            kin.velocity_jacobians(robot.params, robot.inverse_kinematics(pose), pose)[0]
-        )
+        q_active = paper_robot.inverse_kinematics(pose)
+        return np.linalg.det(kin.velocity_jacobians(paper_robot.params, q_active, pose)[0])
 
     assert det_a(0.85) * det_a(0.95) < 0
     pose = np.array([0.21, 0.21, brentq(det_a, 0.85, 0.95, xtol=1e-15)])
-    q_active = robot.inverse_kinematics(pose)
-    measure = robot.singularity(q_active, pose)
+    q_active = paper_robot.inverse_kinematics(pose)
+    measure = paper_robot.singularity(q_active, pose)
     assert measure.parallel < 1e-9 and measure.serial > 0.1
     # every dynamics quantity through W refuses it, the reference path too
-    for quantity in (lambda: robot.mass_matrix(q_active, pose),
-                     lambda: robot.bias(q_active, np.ones(3), pose),
-                     lambda: robot.coriolis_matrix(q_active, np.ones(3), pose),
-                     lambda: robot.gravity_torque(q_active, pose),
-                     lambda: robot.velocity(q_active, np.ones(3), pose),
-                     lambda: robot.terms(q_active, np.ones(3), pose, reference=True)):
+    for quantity in (lambda: paper_robot.mass_matrix(q_active, pose),
+                     lambda: paper_robot.bias(q_active, np.ones(3), pose),
+                     lambda: paper_robot.coriolis_matrix(q_active, np.ones(3), pose),
+                     lambda: paper_robot.gravity_torque(q_active, pose),
+                     lambda: paper_robot.velocity(q_active, np.ones(3), pose),
+                     lambda: paper_robot.terms(q_active, np.ones(3), pose, reference=True)):
         with pytest.raises(SingularConfiguration, match="parallel singularity"):
             quantity()
     # the closure Jacobian J_u is numerically singular there too (generic guard)
-    q = robot.configuration(q_active, pose)
-    sigma = np.linalg.svd(robot.closures.jacobian(q)[:, robot.closures.dependent], compute_uv=False)
+    q = paper_robot.configuration(q_active, pose)
+    closures = paper_robot.closures
+    sigma = np.linalg.svd(closures.jacobian(q)[:, closures.dependent], compute_uv=False)
     assert sigma[-1] / sigma[0] < 1e-8
 
 
@@ -205,8 +201,8 @@ def test_bad_vectors_are_rejected(robot, bad):
 
 @pytest.mark.parametrize("reference", [False, True])
 @pytest.mark.parametrize("guess", [None, NOMINAL + np.array([0.002, -0.001, 0.01])])
-def test_fk_without_assembly_raises_with_the_start_pose(robot, guess, reference):
-    start = robot.params.nominal_pose if guess is None else guess
+def test_fk_without_assembly_raises_with_the_start_pose(paper_robot, guess, reference):
+    start = paper_robot.params.nominal_pose if guess is None else guess
     with pytest.raises(ForwardKinematicsError, match="did not converge") as info:
-        robot.forward_kinematics([0.0, np.pi, 0.0], guess=guess, reference=reference)
+        paper_robot.forward_kinematics([0.0, np.pi, 0.0], guess=guess, reference=reference)
     assert np.array_equal(info.value.guess, start)  # the start pose, not the last iterate

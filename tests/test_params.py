@@ -2,7 +2,8 @@ import math
 
 import pytest
 
-from rrr_pin import LinkParams, PlatformParams, RobotParams, profile
+from rrr_pin import InvalidInput, LinkParams, PlatformParams, Robot, RobotParams, profile
+from rrr_pin.errors import InvalidType
 
 
 def test_paper_profile_is_table_1():
@@ -28,21 +29,31 @@ def test_prototype_is_geometrically_similar_at_0_7():
 @pytest.mark.parametrize(
     ("build", "match"),
     [
-        (lambda: LinkParams(-0.1, 1.0, 1.0), r"link\.length must be finite, positive"),
-        (lambda: LinkParams(0.1, float("nan"), 1.0), r"link\.mass"),
-        (lambda: PlatformParams(0.1, 1.0, 0.0), r"platform\.inertia_z"),
+        (lambda: LinkParams(-0.1, 1.0, 1.0), r"link\.length: expected a finite number > 0 \[m\]"),
+        (lambda: LinkParams(0.1, float("nan"), 1.0), r"link\.mass: .* got nan"),
+        (lambda: PlatformParams(0.1, 1.0, 0.0), r"platform\.inertia_z: .*> 0 \[kg m\^2\]"),
         (lambda: RobotParams(base_side=0.0), r"base_side"),
-        (lambda: RobotParams(working_mode=(1, 0, 1)), r"working_mode must be three values"),
-        (lambda: RobotParams(gravity=(0, 0)), r"gravity must be three finite"),
+        (lambda: RobotParams(working_mode=(1, 0, 1)), r"working_mode: expected three values"),
+        (lambda: RobotParams(gravity=(0, 0)), r"gravity: expected three finite"),
+        (lambda: RobotParams(gravity=(0, 0, "x")), r"gravity\[2\]: expected a finite number"),
         (lambda: RobotParams(platform=PlatformParams(0.4, 1, 1)), r"below base_side/sqrt\(3\)"),
-        (lambda: profile("huge"), r"unknown profile 'huge'; allowed: paper, prototype"),
-        (lambda: RobotParams().scaled(0), r"factor"),
+        (lambda: profile("huge"), r"profile: expected one of paper, prototype, got 'huge'"),
+        (lambda: RobotParams().scaled(0), r"factor: expected a finite number in \(0, 1000\)"),
         (lambda: RobotParams().with_inertia_error(-1.5), r"> -1"),
     ],
 )
 def test_invalid_params_name_field_and_range(build, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(InvalidInput, match=match):
         build()
+
+
+def test_a_wrong_type_is_an_invalid_type():
+    with pytest.raises(InvalidType, match=r"params\.active: expected a LinkParams"):
+        RobotParams(active=PlatformParams(0.1, 1.0, 1.0))
+    with pytest.raises(InvalidType, match=r"params: expected a RobotParams"):
+        Robot({"base_side": 0.5})
+    with pytest.raises(TypeError):  # still a TypeError for whoever catches that
+        Robot("paper")
 
 
 @pytest.mark.parametrize("suffix", [".toml", ".json"])
@@ -56,15 +67,22 @@ def test_save_load_round_trip(tmp_path, suffix):
 def test_load_rejects_bad_files(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("base_side = [")
-    with pytest.raises(ValueError, match="not a valid params file"):
+    with pytest.raises(InvalidInput, match="params file: expected valid TOML or JSON"):
         RobotParams.load(bad)
     extra = tmp_path / "extra.json"
     extra.write_text('{"base_side": 0.5, "colour": "red"}')
-    with pytest.raises(ValueError, match=r"unknown params field\(s\) \['colour'\]"):
+    with pytest.raises(InvalidInput, match=r"params fields: expected fields among .*, "
+                       r"got \['colour'\]"):
         RobotParams.load(extra)
     partial = tmp_path / "partial.json"
     partial.write_text('{"active": {"length": 0.2}}')
-    with pytest.raises(ValueError, match=r"params\.active needs exactly the fields"):
+    with pytest.raises(InvalidInput, match=r"params\.active: expected exactly the fields"):
         RobotParams.load(partial)
-    with pytest.raises(ValueError, match=r"\.toml or \.json"):
+    negative = tmp_path / "negative.json"
+    negative.write_text('{"distal": {"length": 0.2, "mass": -1, "inertia_z": 1e-3}}')
+    with pytest.raises(InvalidInput, match=r"params\.distal\.mass: expected a finite number > 0"):
+        RobotParams.load(negative)
+    with pytest.raises(InvalidInput, match=r"\.toml or \.json"):
         RobotParams.load(tmp_path / "p.yaml")
+    with pytest.raises(InvalidInput, match=r"params file: expected a readable file"):
+        RobotParams.load(tmp_path / "missing.toml")

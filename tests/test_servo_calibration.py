@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import tomli_w
 
-from rrr_pin import Robot
 from rrr_pin.errors import InvalidInput
 from rrr_pin.servo.calibration import Calibration, ServoCalibration
 from rrr_pin.servo.protocol import (
+    LINE_MAX,
     ErrorReply,
     Notice,
     Reply,
@@ -107,8 +107,10 @@ def test_non_numbers_in_a_calibration_are_refused(tmp_path):
         servo(us_per_deg="11.1")
     path = tmp_path / "broken.toml"
     path.write_text("[[servo]\nlimb = ")
-    with pytest.raises(InvalidInput, match="broken.toml: expected a TOML file"):
+    with pytest.raises(InvalidInput, match=r"calibration file: expected a TOML file .*broken"):
         Calibration.load(path)
+    with pytest.raises(InvalidInput, match=r"calibration file: expected a readable file"):
+        Calibration.load(tmp_path / "missing.toml")
     with pytest.raises(InvalidInput, match="speed_deg_s"):
         MIXED.rates_us_per_s(None)
 
@@ -129,11 +131,10 @@ def test_calibration_file_with_a_typo_is_refused(tmp_path):
         Calibration.load(path)
 
 
-def test_shipped_calibration_covers_the_prototype_line_near_neutral():
+def test_shipped_calibration_covers_the_prototype_line_near_neutral(prototype_robot):
     calibration = Calibration.load()
-    robot = Robot.from_profile("prototype")
     path = trajectory.line()
-    reference = trajectory.sample(robot, path, trajectory.time_grid(path.duration, 50.0))
+    reference = trajectory.sample(prototype_robot, path, trajectory.time_grid(path.duration, 50.0))
     pulses = calibration.pulses_us(reference.q)  # raises if any sample is out of range
     assert pulses.shape == (101, 3)
     # mounted around the line's middle: the whole line stays within +-25 deg of neutral
@@ -151,21 +152,23 @@ def test_rates_follow_each_servos_scale():
 def test_commands_are_formatted_and_checked():
     assert format_command("T", 7, (1000, 1500, 2000)) == "T 7 1000 1500 2000"
     assert format_command("H", 65535) == "H 65535"
-    with pytest.raises(ValueError, match="T takes 3 values, got 2"):
+    with pytest.raises(InvalidInput, match=r"T values: expected 3 values, got \[1, 2\]"):
         format_command("T", 1, (1, 2))
-    with pytest.raises(ValueError, match="sequence number"):
+    with pytest.raises(InvalidInput, match=r"sequence number: expected an integer in \[0, 65535\]"):
         format_command("H", 65536)
-    with pytest.raises(ValueError, match="ints 0..65535"):
+    with pytest.raises(InvalidInput, match=r"W value: expected an integer in \[0, 65535\], got -1"):
         format_command("W", 1, (-1,))
-    with pytest.raises(ValueError, match="unknown command"):
+    with pytest.raises(InvalidInput, match="command: expected one of the letters HTRWQSD"):
         format_command("X", 1)
+    assert len(format_command("T", 65535, (65535,) * 3)) <= LINE_MAX  # the longest line
 
 
 def test_non_ascii_digits_and_odd_types_are_refused():
     with pytest.raises(ServoProtocolError, match="not an integer"):
         parse_line("OK \u00b2 W 1")  # '²'.isdigit() is True
-    for command, seq, values in ((["H"], 1, ()), ("W", True, (1,)), ("W", 1, 5)):
-        with pytest.raises(ValueError):
+    for command, seq, values in ((["H"], 1, ()), ("W", True, (1,)), ("W", 1, 5),
+                                 ("W", 1, (1.0,))):
+        with pytest.raises(InvalidInput):
             format_command(command, seq, values)
 
 

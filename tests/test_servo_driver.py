@@ -10,13 +10,18 @@ import csv
 import numpy as np
 import pytest
 
-from rrr_pin import Robot
 from rrr_pin.cli import main
 from rrr_pin.errors import InvalidInput
 from rrr_pin.servo.calibration import Calibration
 from rrr_pin.servo.emulator import ServoEmulator
 from rrr_pin.servo.link import ServoLink
-from rrr_pin.servo.mirror import LOG_COLUMNS, mirror, plan_mirroring
+from rrr_pin.servo.mirror import (
+    LOG_COLUMNS,
+    WATCHDOG_MAX_MS,
+    MirrorOptions,
+    mirror,
+    plan_mirroring,
+)
 from rrr_pin.servo.protocol import (
     ServoDisconnected,
     ServoProtocolError,
@@ -33,10 +38,9 @@ def connect(board, timeout=2.0, **kwargs):
 
 
 @pytest.fixture(scope="module")
-def line_plan():
-    robot = Robot.from_profile("prototype")
+def line_plan(prototype_robot):
     # a short line keeps the real-time runs fast
-    return plan_mirroring(robot, trajectory.line(duration=1.0), Calibration.load(),
+    return plan_mirroring(prototype_robot, trajectory.line(duration=1.0), Calibration.load(),
                           rate_hz=50.0)
 
 
@@ -177,22 +181,20 @@ def test_ctrl_c_holds_the_servos_where_they_are(line_plan):
         assert board.received[-2].startswith("T ")
 
 
-def test_too_fast_a_trajectory_is_refused_before_streaming(line_plan):
-    robot = Robot.from_profile("prototype")
+def test_too_fast_a_trajectory_is_refused_before_streaming(prototype_robot, line_plan):
     with pytest.raises(InvalidInput, match=r"limb 3 moves that fast"):
-        plan_mirroring(robot, trajectory.line(duration=1.0), Calibration.load(),
+        plan_mirroring(prototype_robot, trajectory.line(duration=1.0), Calibration.load(),
                        speed_deg_s=30.0)
 
 
-def test_dry_run_prints_commands_ending_at_the_ik_of_p2(capsys, tmp_path):
+def test_dry_run_prints_commands_ending_at_the_ik_of_p2(prototype_robot, capsys, tmp_path):
     status = main(["servo", "--dry-run", "--log", str(tmp_path / "dry.csv")])
     assert status == 0
     lines = capsys.readouterr().out.splitlines()
     # handshake, rate, watchdog, the move to the start and its settle query, then 101 samples
     assert len(lines) == 5 + 101 + 1 and lines[:3] == ["H 1", "R 2 667 667 667", "W 3 1000"]
     assert lines[3].startswith("T 4 ") and lines[4] == "Q 5" and lines[5].startswith("T 6 ")
-    robot = Robot.from_profile("prototype")
-    end = Calibration.load().pulses_us(robot.inverse_kinematics([0.215, 0.101, 0.0]))
+    end = Calibration.load().pulses_us(prototype_robot.inverse_kinematics([0.215, 0.101, 0.0]))
     assert lines[-2:] == ["T 106 " + " ".join(map(str, end)), "Q 107"]
 
 
@@ -206,20 +208,61 @@ def test_dry_run_prints_what_a_real_run_sends(line_plan):
     assert dry == board.received
 
 
-@pytest.mark.parametrize(("flag", "value"), [("--settle", "-1"), ("--boot-wait", "-0.5"),
-                                           ("--settle", "nan"), ("--timeout", "0")])
-def test_bad_waits_are_refused_naming_the_flag_before_the_port_is_opened(capsys, flag, value):
+@pytest.mark.parametrize(("field", "value", "allowed"), [
+    ("settle_s", -1.0, r"a finite number >= 0 \[s\]"),
+    ("settle_s", float("nan"), r"a finite number >= 0 \[s\]"),
+    ("boot_wait_s", float("inf"), r"a finite number >= 0 \[s\]"),
+    ("timeout_s", 0.0, r"a finite number > 0 \[s\]"),
+    ("timeout_s", "0.5", r"a finite number > 0 \[s\]"),
+    ("watchdog_ms", 60001, r"an integer in \[0, 60000\] \[ms\]"),
+    ("watchdog_ms", -1, r"an integer in \[0, 60000\] \[ms\]"),
+    ("watchdog_ms", 500.0, r"an integer in \[0, 60000\] \[ms\]"),
+    ("port", "", "a serial port name such as /dev/ttyACM0"),
+])
+def test_mirror_options_refuse_bad_values_naming_the_field_and_the_range(field, value, allowed):
+    with pytest.raises(InvalidInput, match=f"^{field}: expected {allowed}, got ") as caught:
+        MirrorOptions(**{"port": "/dev/ttyACM0", field: value})
+    assert caught.value.name == field
+
+
+def test_mirror_options_need_a_port_unless_a_dry_run():
+    with pytest.raises(InvalidInput, match=r"^port: expected a serial port .*\(or a dry run\)"):
+        MirrorOptions()
+    dry = MirrorOptions(dry_run=True, watchdog_ms=0, settle_s=0, boot_wait_s=0, timeout_s=1)
+    assert dry.port is None and dry.watchdog_ms == 0 and dry.timeout_s == 1.0
+    edge = MirrorOptions(port="/dev/ttyACM0", watchdog_ms=WATCHDOG_MAX_MS)
+    assert (edge.watchdog_ms, edge.settle_s, edge.boot_wait_s) == (60000, 1.0, 2.0)
+
+
+@pytest.mark.parametrize(("keyword", "value"), [("settle_s", -0.1), ("watchdog_ms", 70000)])
+def test_mirror_refuses_bad_options_before_sending_anything(line_plan, keyword, value):
+    sent = []
+    with pytest.raises(InvalidInput, match=f"^{keyword}: expected"):
+        mirror(line_plan, None, echo=sent.append, **{keyword: value})
+    assert sent == []
+
+
+@pytest.mark.parametrize(("flag", "value", "allowed"), [
+    ("--settle", "-1", "a finite number >= 0 [s]"),
+    ("--boot-wait", "-0.5", "a finite number >= 0 [s]"),
+    ("--settle", "nan", "a finite number >= 0 [s]"),
+    ("--timeout", "0", "a finite number > 0 [s]"),
+    ("--watchdog", "70000", "an integer in [0, 60000] [ms]"),
+])
+def test_bad_options_are_refused_naming_the_flag_before_the_port_is_opened(capsys, flag, value,
+                                                                           allowed):
     assert main(["servo", "--port", "/dev/no-such-uno", flag, value]) == 2
     err = capsys.readouterr().err
-    assert f"{flag} must be a finite number of seconds" in err and "no-such-uno" not in err
+    assert f"error: {flag}: expected {allowed}, got " in err and "no-such-uno" not in err
 
 
 def test_servo_without_port_or_dry_run_is_an_error(capsys):
     assert main(["servo"]) == 2
-    assert "--port PORT is needed" in capsys.readouterr().err
+    assert "error: --port: expected a serial port such as /dev/ttyACM0 (or a dry run)" in (
+        capsys.readouterr().err)
 
 
-def test_viewer_shows_each_sample_in_step_and_ends_at_p2(line_plan):
+def test_viewer_shows_each_sample_in_step_and_ends_at_p2(prototype_robot, line_plan):
     from rrr_pin.viewer.viewer import Viewer
 
     shown = []
@@ -229,7 +272,7 @@ def test_viewer_shows_each_sample_in_step_and_ends_at_p2(line_plan):
             shown.append(len(board.received))
             return super().display(q_active, pose)
 
-    with ServoEmulator() as board, Recording(Robot.from_profile("prototype")) as viewer:
+    with ServoEmulator() as board, Recording(prototype_robot) as viewer:
         link = connect(board)
         shown.clear()  # the viewer displays a first pose when it starts
         mirror(line_plan, link, viewer=viewer, settle_s=0.0)

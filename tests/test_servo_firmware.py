@@ -7,7 +7,6 @@ D9/D10/D11 in simulated CPU cycles, so pulse widths and rates are measured in si
 
 import os
 import select
-import shutil
 import signal
 import subprocess
 import time
@@ -16,9 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import require
 
-from rrr_pin import Robot
 from rrr_pin.cli import main
 from rrr_pin.servo.calibration import Calibration, ServoCalibration
 from rrr_pin.servo.link import ServoLink
@@ -30,17 +27,13 @@ ELF = BUILD / "sketch" / "rrr_servo.ino.elf"
 HARNESS = BUILD / "rrr_sim"
 CPU_HZ = 16e6
 PINS = (9, 10, 11)
-APT = ("gcc-avr avr-libc binutils-avr arduino-core-avr arduino-builder simavr libsimavr-dev "
-       "libsimavrparts1")
 P1, P2 = (0.175, 0.101, 0.0), (0.215, 0.101, 0.0)
+
+pytestmark = pytest.mark.requires("avr-toolchain")
 
 
 @pytest.fixture(scope="module")
 def built():
-    for tool in ("avr-gcc", "arduino-builder", "simavr", "make", "gcc"):
-        require(shutil.which(tool) is not None, f"{tool} not installed (apt-get install {APT})")
-    require(Path("/usr/include/simavr/parts/uart_pty.h").exists(),
-            f"libsimavr-dev not installed (apt-get install {APT})")
     result = subprocess.run(["make", "-C", str(ROOT / "firmware" / "sim")],
                             capture_output=True, text=True, timeout=180)
     assert result.returncode == 0, result.stdout + result.stderr
@@ -181,13 +174,13 @@ def test_stop_holds_and_detach_ends_the_pulses(board):
     assert board.simulated_s - last_fall > 0.06  # then no pulse for several frames
 
 
-def test_pulse_widths_follow_the_calibration(board):
+def test_pulse_widths_follow_the_calibration(prototype_robot, board):
     calibration = Calibration((  # three different servos, so a swapped channel shows
         ServoCalibration(1, 1500, -15.0, 1, 11.111, -95.0, 65.0, 600, 2400),
         ServoCalibration(2, 1400, 105.0, -1, 10.0, 25.0, 185.0, 600, 2400),
         ServoCalibration(3, 1600, -120.0, 1, 12.5, -200.0, -40.0, 600, 2400),
     ))
-    q_active = Robot.from_profile("prototype").inverse_kinematics(P2)
+    q_active = prototype_robot.inverse_kinematics(P2)
     commanded = calibration.pulses_us(q_active)
     link = connect(board)
     link.send_pulses(commanded)
@@ -252,7 +245,7 @@ def test_watchdog_holds_the_servos_when_commands_stop(board):
     assert t[-1] - held > 0.3
 
 
-def test_mirroring_the_line_ends_at_the_ik_of_p2(board, tmp_path, capsys):
+def test_mirroring_the_line_ends_at_the_ik_of_p2(prototype_robot, board, tmp_path, capsys):
     log_path = tmp_path / "servo_log.csv"
     status = main(["servo", "--port", board.pty, "--profile", "prototype", "--trajectory",
                    "line", "--boot-wait", "0", "--settle", "0.2", "--log", str(log_path)])
@@ -260,9 +253,8 @@ def test_mirroring_the_line_ends_at_the_ik_of_p2(board, tmp_path, capsys):
     wait_simulated(board, 0.3)  # the servos stay at the end pose: look at it
     measured = board.stop()
     calibration = Calibration.load()
-    robot = Robot.from_profile("prototype")
     for pose, frames in ((P1, slice(1, 8)), (P2, slice(-10, None))):
-        expected = calibration.pulses_us(robot.inverse_kinematics(pose))
+        expected = calibration.pulses_us(prototype_robot.inverse_kinematics(pose))
         widths = [np.median(measured[pin][frames, 1]) for pin in PINS]
         np.testing.assert_allclose(widths, expected, atol=1.0)
     for pin in PINS:  # never faster than the 60 deg/s rate limit
@@ -272,15 +264,15 @@ def test_mirroring_the_line_ends_at_the_ik_of_p2(board, tmp_path, capsys):
         np.testing.assert_array_equal(log[f"pulse_ack_us_{i}"], log[f"pulse_cmd_us_{i}"])
 
 
-def test_a_second_run_waits_for_the_travel_back_to_its_start(board):
+def test_a_second_run_waits_for_the_travel_back_to_its_start(prototype_robot, board):
     """The start is reached at the rate limit from wherever the board is: after a run to P2,
     the next run's start P1 is ~2.4 s away at 8 deg/s (the wait must measure to sample 0,
     not to the plan's last target, where the board already is)."""
     from rrr_pin.servo.mirror import mirror, plan_mirroring
     from rrr_pin.sim import trajectory
 
-    robot, calibration = Robot.from_profile("prototype"), Calibration.load()
-    plan = plan_mirroring(robot, trajectory.line(duration=4.5), calibration, rate_hz=10.0,
+    calibration = Calibration.load()
+    plan = plan_mirroring(prototype_robot, trajectory.line(duration=4.5), calibration, rate_hz=10.0,
                           speed_deg_s=8.0)
     link = connect(board)
     for _ in range(2):

@@ -7,10 +7,7 @@ import pytest
 from rrr_pin import ForwardKinematicsError, InvalidInput, Robot, SingularConfiguration
 from rrr_pin.cli import main
 from rrr_pin.control import ComputedTorque, Controller, NeuralGainTuning
-from rrr_pin.sim import trajectory as T
-from rrr_pin.sim.metrics import metrics
-from rrr_pin.sim.simulation import (
-    TIMED_STEPS,
+from rrr_pin.sim import (
     ConstantDisturbance,
     GaussianDisturbance,
     SimulationError,
@@ -18,11 +15,14 @@ from rrr_pin.sim.simulation import (
     SinusoidalDisturbance,
     simulate,
 )
+from rrr_pin.sim import trajectory as T
+from rrr_pin.sim.metrics import metrics
+from rrr_pin.sim.simulation import TIMED_STEPS
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return Robot.from_profile("paper")
+@pytest.fixture
+def robot(paper_robot):
+    return paper_robot
 
 
 def _run(robot, seed):

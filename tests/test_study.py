@@ -1,9 +1,9 @@
 import json
 
 from rrr_pin.cli import main
-from rrr_pin.sim.simulation import SimulationError
+from rrr_pin.sim import SimulationError
 from rrr_pin.study import paper as study
-from rrr_pin.study.paper import PAPER_FIGURES, _claims, finite_metrics, scenarios
+from rrr_pin.study.paper import PAPER_FIGURES, claims, finite_metrics, scenarios
 
 
 def test_study_covers_the_papers_cases_and_the_extensions():
@@ -57,7 +57,7 @@ def test_claims_follow_the_numbers():
         "initial_error": {"ctc": _row(2.0, 0.3, 1.0, 0.1), "smc": _row(2.01, 0.2, 2.0, 0.1),
                           "nn": _row(1.0, 0.1, 0.5, 0.5)},
     }
-    lines = _claims(table)
+    lines = claims(table)
     assert "**partly**" in lines[0] and "gaussian: SMC < NN < CTC" in lines[0]
     assert "initial_error: NN < CTC = SMC" in lines[0]  # within 1 %
     assert "**supported**" in lines[1] and "**supported**" in lines[2]
@@ -66,7 +66,7 @@ def test_claims_follow_the_numbers():
     assert "with the error taken as 100 mean|e_i| / mean|q_d,i|" in lines[3]
     assert "100 mean|e_i| / (max q_d,i - min q_d,i): gaussian 0.1 %" in lines[3]
     table["gaussian"]["nn"]["max_abs_torque_first_500ms_Nm"] = 3.0
-    assert "**contradicted**" in _claims(table)[2]
+    assert "**contradicted**" in claims(table)[2]
 
 
 def test_finite_metrics_sees_null_and_failed_runs():
@@ -102,7 +102,7 @@ def test_one_failing_run_is_reported_in_its_row_not_fatal(tmp_path, monkeypatch)
     json.loads((tmp_path / "metrics.json").read_text())
 
 
-def test_plots_keep_the_chosen_matplotlib_backend():
+def test_plots_keep_the_chosen_matplotlib_backend(paper_robot):
     import matplotlib
     import matplotlib.pyplot as plt
 
@@ -111,7 +111,7 @@ def test_plots_keep_the_chosen_matplotlib_backend():
     previous = matplotlib.get_backend()
     try:
         plt.switch_backend("svg")  # a user's (or MPLBACKEND's) choice, not Agg
-        plots._pyplot()
+        plt.close(plots.plot_mechanism(paper_robot, paper_robot.params.nominal_pose))
         assert matplotlib.get_backend() == "svg"
     finally:
         plt.switch_backend(previous)

@@ -77,8 +77,8 @@ def test_rows_are_the_simulation_metrics(serial):
     (model, plant with 30 % inertia error, controller, disturbance) rather than through
     scenario.run, which the sweep itself calls."""
     from rrr_pin.control import CONTROLLERS
+    from rrr_pin.sim import DISTURBANCES, simulate
     from rrr_pin.sim.metrics import metrics
-    from rrr_pin.sim.simulation import DISTURBANCES, simulate
 
     table = load_results(serial[0]).to_pylist()
     rows = [r for r in table if r["ok"] and r["model_error"] == 0.3 and r["seed"] == 1]
@@ -176,12 +176,12 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
     (lambda c: c["sweep"].update(speed=2), r"\[sweep\]\.speed: unknown key; allowed: chunk"),
     (lambda c: c["sweep"].update(design="lhs"), r"\[sweep\]\.design: 'lhs'; allowed: grid"),
     (lambda c: c["grid"].update(model_error=[0.0, -2.0]),
-     r"\[grid\]\.model_error = -2\.0: scenario\.model_error must be > -1"),
+     r"\[grid\]\.model_error = -2\.0: scenario\.model_error: expected a finite number > -1"),
     (lambda c: c["grid"].update(model_error=[0.1, 0.1]), r"\[grid\]\.model_error: duplicate"),
     (lambda c: c["grid"].update(initial_error=[0.0]), r"\[grid\]\.initial_error: also fixed"),
     (lambda c: c["grid"].update(gravity=[1]), r"\[grid\]\.gravity: unknown key"),
     (lambda c: c["scenario"].update(disturbance="wind"),
-     r"\[scenario\]: scenario\.disturbance = 'wind'; allowed: none, gaussian"),
+     r"\[scenario\]: scenario\.disturbance: expected one of none, gaussian, .*'wind'"),
     (lambda c: c.update(gains={"ctc": {"kpp": 1.0}}),
      r"\[gains\.ctc\]\.kpp: unknown key; allowed: kp, kv"),
     (lambda c: c.update(gain_grid={"ctc": {"kp": [100.0, -1.0]}}),
@@ -199,7 +199,8 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
     # a draw outside the scenario's range names the distribution, not "design"
     (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
                 c.update(random={"samples": 20, "model_error": {"uniform": [-3.0, -2.0]}})),
-     r"^\[random\]\.model_error\.uniform drew -2\.\d+: scenario\.model_error must be > -1"),
+     r"^\[random\]\.model_error\.uniform drew -2\.\d+: scenario\.model_error: expected a "
+     r"finite number > -1"),
     # 0 and 0.0 are one value
     (lambda c: c["grid"].update(model_error=[0, 0.0]), r"\[grid\]\.model_error: duplicate"),
     # TOML true is not a torque of 1 N m
@@ -218,7 +219,7 @@ def test_cli_bad_config_file_exits_2_naming_the_field(tmp_path, capsys):
     path.write_text('[sweep]\ncontrollers = ["ctc"]\n[grid]\ncontrol_rate = [1000.0, 0.0]\n')
     assert main(["sweep", "--config", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "[grid].control_rate = 0.0" in err and "must be > 0 Hz" in err
+    assert "[grid].control_rate = 0.0" in err and "expected a finite number > 0 [Hz]" in err
     path.write_text("[sweep\n")
     assert main(["sweep", "--config", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "not valid TOML" in capsys.readouterr().err
@@ -307,7 +308,7 @@ def test_report_summarises_each_group(serial):
 def test_a_crashing_chunk_cancels_the_chunks_in_flight():
     from distributed import Client, LocalCluster
 
-    from rrr_pin.sweep.run import _distributed
+    from rrr_pin.sweep.run import run_distributed
 
     good = Scenario(duration=0.05).to_dict()
     chunks = [[(0, "bad", "default", {**good, "no_such_field": 1}, None)]] + [
@@ -315,7 +316,7 @@ def test_a_crashing_chunk_cancels_the_chunks_in_flight():
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         with pytest.raises(TypeError, match="no_such_field") as info:
-            list(_distributed(client, iter(chunks), in_flight=4))
+            list(run_distributed(client, iter(chunks), in_flight=4))
 
         def tasks(dask_scheduler):  # the failed chunk stays (the traceback holds it)
             return sum(t.state != "erred" for t in dask_scheduler.tasks.values())
@@ -329,10 +330,10 @@ def test_a_crashing_chunk_cancels_the_chunks_in_flight():
 
 
 def test_quantile_bins_count_a_row_on_an_interior_edge_once():
-    from rrr_pin.sweep.report import MAX_LEVELS, _model_error_bins
+    from rrr_pin.sweep.report import MAX_LEVELS, model_error_bins
 
     values = [float(v) for v in range(MAX_LEVELS + 1)]  # 13 levels: 6 quantile bins
-    _, bins = _model_error_bins({"model_error": values}, list(range(len(values))))
+    _, bins = model_error_bins({"model_error": values}, list(range(len(values))))
     assert sorted(i for b in bins for i in b) == list(range(len(values)))
     assert sum(len(b) for b in bins) == len(values)  # edges 0, 2, 4, ... are rows too
 

@@ -5,16 +5,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy  # a core dependency: no skip
-from conftest import require
 
-from rrr_pin import Robot, RobotParams, profile
+from rrr_pin import InvalidInput, Robot, RobotParams, profile
 from rrr_pin.cli import main
 from rrr_pin.model.urdf import LoopClosure, read_closures, urdf_string
-
-try:
-    import mujoco
-except ImportError:  # the dev extra is missing: skip here, fail under CI (conftest.require)
-    mujoco = None
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,26 +48,27 @@ def test_yourdfpy_loads_and_validates():
     assert len(urdf.actuated_joint_names) == 9
 
 
-def test_yourdfpy_forward_kinematics_agrees_with_pinocchio():
-    robot = Robot.from_profile("paper")
+def test_yourdfpy_forward_kinematics_agrees_with_pinocchio(paper_robot):
     pose = np.array([0.22, 0.2, 0.1])
-    q = robot.configuration(robot.inverse_kinematics(pose), pose)
+    q = paper_robot.configuration(paper_robot.inverse_kinematics(pose), pose)
     urdf = yourdfpy.URDF.load(str(ROOT / "urdf" / "rrr_paper.urdf"))
     urdf.update_cfg(
         {
-            robot.model.names[j]: q[robot.model.joints[j].idx_q]
-            for j in range(1, robot.model.njoints)
+            paper_robot.model.names[j]: q[paper_robot.model.joints[j].idx_q]
+            for j in range(1, paper_robot.model.njoints)
         }
     )
-    pin.framesForwardKinematics(robot.model, robot.data, q)
+    pin.framesForwardKinematics(paper_robot.model, paper_robot.data, q)
     for i in (1, 2, 3):
         for frame in (f"tip_{i}", f"vertex_{i}"):
-            expected = robot.data.oMf[robot.model.getFrameId(frame)].translation
+            expected = paper_robot.data.oMf[paper_robot.model.getFrameId(frame)].translation
             assert urdf.get_transform(frame)[:3, 3] == pytest.approx(expected, abs=1e-12)
 
 
+@pytest.mark.requires("mujoco")
 def test_mujoco_compiles_urdf():
-    require(mujoco is not None, "mujoco not installed (pip install -e '.[dev]')")
+    import mujoco
+
     model = mujoco.MjModel.from_xml_path(str(ROOT / "urdf" / "rrr_paper.urdf"))
     assert model.njnt == 9
     assert model.body_mass.sum() == pytest.approx(3 * (0.468 + 0.312) + 0.234, abs=1e-6)
@@ -81,7 +76,7 @@ def test_mujoco_compiles_urdf():
 
 @pytest.mark.parametrize("name", ['a"b', "a--b", "a<b", "a b", "a&b", "", "x" * 65, "é"])
 def test_names_that_would_break_the_urdf_are_rejected(name):
-    with pytest.raises(ValueError, match=r"params.name must be 1 to 64 characters from "):
+    with pytest.raises(InvalidInput, match=r"params\.name: expected 1 to 64 characters from "):
         RobotParams(name=name)
 
 
@@ -93,11 +88,11 @@ def test_allowed_names_give_a_loadable_urdf(name):
 
 
 @pytest.mark.parametrize("axes", [("x",), ("y", "z"), ("x", "z")])
-def test_constraint_models_refuse_closures_they_cannot_express(axes):
-    robot = Robot.from_profile("paper")
-    closures = list(robot.closures.closures)
+def test_constraint_models_refuse_closures_they_cannot_express(paper_robot, axes):
+    closures = list(paper_robot.closures.closures)
     closures[0] = LoopClosure(closures[0].name, closures[0].frame1, closures[0].frame2, axes)
-    system = object.__new__(type(robot.closures))
-    system.__dict__.update(robot.closures.__dict__, closures=tuple(closures))
-    with pytest.raises(ValueError, match=r"closure 'closure_1' on axes .* handles"):
+    system = object.__new__(type(paper_robot.closures))
+    system.__dict__.update(paper_robot.closures.__dict__, closures=tuple(closures))
+    with pytest.raises(InvalidInput, match=r"closure 'closure_1' axes: expected \('x', 'y'\) or "
+                       r"\('x', 'y', 'z'\)"):
         system.rigid_constraint_models()

@@ -6,7 +6,6 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import require
 
 from rrr_pin import InvalidInput, profile
 from rrr_pin.cli import main
@@ -20,15 +19,6 @@ LOOP_JOINT = (
     "</joint>\n</robot>"
 )
 """Closing limb 1 the way URDF cannot: tip_1 becomes the child of a second joint."""
-
-
-def _mujoco():
-    try:
-        import mujoco
-    except ImportError:
-        mujoco = None
-    require(mujoco is not None, "mujoco not installed (pip install -e '.[dev]')")
-    return mujoco
 
 
 def _codes(findings):
@@ -56,6 +46,7 @@ def test_committed_urdfs_are_clean(name):
     assert main(["check-urdf", str(ROOT / "urdf" / f"rrr_{name}.urdf")]) == 0
 
 
+@pytest.mark.requires("mujoco")
 def test_multiple_parents_is_named_where_other_tools_fail_obscurely(tmp_path):
     bad = CLEAN.replace("</robot>", LOOP_JOINT)
     findings = check_urdf(bad)
@@ -70,7 +61,8 @@ def test_multiple_parents_is_named_where_other_tools_fail_obscurely(tmp_path):
 
     with pytest.raises(ValueError, match="list.remove"):
         yourdfpy.URDF.load(str(path))
-    mujoco = _mujoco()
+    import mujoco
+
     with pytest.raises(ValueError, match="multiple parents"):
         mujoco.MjModel.from_xml_path(str(path))
 

@@ -6,6 +6,7 @@ import types
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import circle_motion
 
 import rrr_pin
 from rrr_pin.errors import InvalidInput
@@ -17,34 +18,21 @@ from rrr_pin.viewer.viewer import Viewer
 
 
 @pytest.fixture(scope="module")
-def robot():
-    return rrr_pin.Robot.from_profile("paper")
-
-
-@pytest.fixture(scope="module")
-def viewer(robot):
-    with Viewer(robot) as viewer:
+def viewer(paper_robot):
+    with Viewer(paper_robot) as viewer:
         yield viewer
 
 
-def circle_motion(robot, samples=64, duration=6.3):
-    """The paper's circle (23) through the IK, as a result-like object."""
-    time_ = np.linspace(0.0, duration, samples)
-    pose = np.column_stack((0.21 - 0.01 * np.cos(time_), 0.21 + 0.01 * np.sin(time_),
-                            np.zeros(samples)))
-    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
-    return types.SimpleNamespace(time=time_, q_a=q_a, pose=pose, pose_desired=pose.copy())
 
-
-def test_display_runs_the_forward_kinematics_along_a_motion(viewer, robot):
-    motion = circle_motion(robot, samples=16)
+def test_display_runs_the_forward_kinematics_along_a_motion(viewer, paper_robot):
+    motion = circle_motion(paper_robot, samples=16)
     for q_a, pose in zip(motion.q_a, motion.pose, strict=True):
         # no pose given: FK starts from the last pose shown and must land on this one
         np.testing.assert_allclose(viewer.display(q_a), pose, atol=1e-10)
 
 
-def test_play_keeps_real_time_at_the_requested_speed(viewer, robot):
-    motion = circle_motion(robot)
+def test_play_keeps_real_time_at_the_requested_speed(viewer, paper_robot):
+    motion = circle_motion(paper_robot)
     speed, fps = 10.0, 30.0
     start = time.monotonic()
     frames = viewer.play(motion, speed=speed, fps=fps)
@@ -55,8 +43,8 @@ def test_play_keeps_real_time_at_the_requested_speed(viewer, robot):
     np.testing.assert_allclose(viewer.pose, motion.pose[-1], atol=1e-12)  # ends on the last
 
 
-def test_play_with_loop_stops_after_duration(viewer, robot):
-    motion = circle_motion(robot, duration=0.5)
+def test_play_with_loop_stops_after_duration(viewer, paper_robot):
+    motion = circle_motion(paper_robot, duration=0.5)
     start = time.monotonic()
     frames = viewer.play(motion, loop=True, duration=1.2, fps=20.0)
     elapsed = time.monotonic() - start
@@ -70,8 +58,8 @@ def test_playback_index_wraps_around_the_motion():
         0, 0, 0, 1, 2, 0, 1]
 
 
-def test_recorded_animation_holds_pinocchio_placements(viewer, robot):
-    motion = circle_motion(robot)
+def test_recorded_animation_holds_pinocchio_placements(viewer, paper_robot):
+    motion = circle_motion(paper_robot)
     fps, speed = 10.0, 3.0
     animation = viewer.record(motion, speed=speed, fps=fps, play=False)
     clip = animation.clips[viewer.root["visuals"]["distal_2_0"].path]
@@ -79,44 +67,43 @@ def test_recorded_animation_holds_pinocchio_placements(viewer, robot):
     assert positions.frames == list(range(int(6.3 * fps / speed) + 1))
     frame = 5
     sample = np.searchsorted(motion.time, frame * speed / fps, side="right") - 1
-    q = robot.configuration(motion.q_a[sample], motion.pose[sample])
-    data = robot.model.createData()
-    geometry_data = robot.visual_model.createData()
-    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, geometry_data, q)
-    index = robot.visual_model.getGeometryId("distal_2_0")
+    q = paper_robot.configuration(motion.q_a[sample], motion.pose[sample])
+    model, visual_model = paper_robot.model, paper_robot.visual_model
+    geometry_data = visual_model.createData()
+    pin.updateGeometryPlacements(model, model.createData(), visual_model, geometry_data, q)
+    index = visual_model.getGeometryId("distal_2_0")
     np.testing.assert_allclose(positions.values[frame],
                                geometry_data.oMg[index].translation, atol=1e-12)
 
 
-def test_joining_a_running_server_leaves_it_running(robot):
+def test_joining_a_running_server_leaves_it_running(paper_robot):
     with MeshcatServer() as server:
-        with Viewer(robot, zmq_url=server.zmq_url) as guest:
+        with Viewer(paper_robot, zmq_url=server.zmq_url) as guest:
             assert guest.url == server.web_url and guest.server is None
         assert server.is_running()
 
 
-def test_a_dead_server_raises_instead_of_hanging(robot, monkeypatch):
+def test_a_dead_server_raises_instead_of_hanging(paper_robot, monkeypatch):
     monkeypatch.setattr(meshcat_server, "REPLY_TIMEOUT", 0.5)
-    viewer = Viewer(robot)
+    viewer = Viewer(paper_robot)
     try:
-        viewer.server._process.kill()
-        viewer.server._process.wait()
+        viewer.server.stop()  # the server goes away under a connected viewer
         start = time.monotonic()
         with pytest.raises(ViewerServerError, match="did not answer within 0.5 s"):
-            viewer.display(robot.inverse_kinematics([0.21, 0.21, 0.0]))
+            viewer.display(paper_robot.inverse_kinematics([0.21, 0.21, 0.0]))
         assert time.monotonic() - start < 2.0
         with pytest.raises(ViewerServerError, match="broken"):
-            viewer.display(robot.inverse_kinematics([0.21, 0.21, 0.0]))
+            viewer.display(paper_robot.inverse_kinematics([0.21, 0.21, 0.0]))
     finally:
         viewer.close()
     with pytest.raises(ViewerServerError, match="closed"):
         viewer.show_paths([[0, 0], [1, 1]])
 
 
-def test_no_server_at_the_address_raises(robot, monkeypatch):
+def test_no_server_at_the_address_raises(paper_robot, monkeypatch):
     monkeypatch.setattr(meshcat_server, "REPLY_TIMEOUT", 0.3)
     with pytest.raises(ViewerServerError, match="no meshcat server answered at tcp://"):
-        Viewer(robot, zmq_url="tcp://127.0.0.1:1")
+        Viewer(paper_robot, zmq_url="tcp://127.0.0.1:1")
 
 
 def test_jupyter_cell_embeds_the_live_page(viewer):
@@ -148,9 +135,9 @@ def test_result_without_poses_is_refused(viewer):
 
 @pytest.mark.parametrize(("name", "value"), [("speed", 0.0), ("speed", -1.0), ("fps", np.nan),
                                             ("duration", -0.1)])
-def test_bad_playback_settings_are_refused(viewer, robot, name, value):
+def test_bad_playback_settings_are_refused(viewer, paper_robot, name, value):
     with pytest.raises(InvalidInput, match=name):
-        viewer.play(circle_motion(robot, samples=4), **{name: value})
+        viewer.play(circle_motion(paper_robot, samples=4), **{name: value})
 
 
 def test_bad_paths_are_refused(viewer):
@@ -179,12 +166,11 @@ def test_a_failed_start_stops_the_server_it_started(tmp_path):
     assert "web_url=" in log and log.rstrip().endswith("stopped")  # SIGTERM ended its loop
 
 
-def test_playback_reads_a_saved_simulation_result(tmp_path, viewer, robot):
+def test_playback_reads_a_saved_simulation_result(tmp_path, viewer, paper_robot):
     from rrr_pin.control import ComputedTorque
-    from rrr_pin.sim import trajectory
-    from rrr_pin.sim.simulation import SimulationResult, simulate
+    from rrr_pin.sim import SimulationResult, simulate, trajectory
 
-    result = simulate(robot, ComputedTorque(robot), trajectory.circle(), duration=0.3,
+    result = simulate(paper_robot, ComputedTorque(paper_robot), trajectory.circle(), duration=0.3,
                       control_rate=100.0)
     path = result.save(tmp_path / "ctc.npz")
     playback = Playback.load(path)
@@ -192,3 +178,45 @@ def test_playback_reads_a_saved_simulation_result(tmp_path, viewer, robot):
         np.testing.assert_array_equal(getattr(playback, name),
                                       getattr(SimulationResult.load(path), name))
     assert viewer.play(result, speed=30.0) >= 1  # a SimulationResult plays directly
+
+
+def _damaged_copies(valid: bytes, step: int = 23, noise: bytes = b"\x00\xff" * 4):
+    """Copies of an archive with `noise` written over it every `step` bytes."""
+    for start in range(0, len(valid), step):
+        yield start, valid[:start] + noise + valid[start + len(noise):]
+
+
+@pytest.mark.parametrize("compressed", [False, True])
+def test_a_damaged_result_file_is_one_named_error(tmp_path, compressed):
+    """Each byte range overwritten: zipfile, zlib and numpy errors all become InvalidInput."""
+    path = tmp_path / "motion.npz"
+    time_ = np.linspace(0.0, 1.0, 11)
+    arrays = {"time": time_, "q_a": np.zeros((11, 3)), "pose": np.zeros((11, 3))}
+    (np.savez_compressed if compressed else np.savez)(path, **arrays)
+    valid = path.read_bytes()
+    outcomes = set()
+    for start, damaged in _damaged_copies(valid):
+        path.write_bytes(damaged)
+        try:
+            Playback.load(path)
+            outcomes.add("read")  # bytes the reader never looks at (zip comments, padding)
+        except InvalidInput as exc:
+            assert exc.name == "result" and str(path) in str(exc), start
+            outcomes.add("refused")
+    assert "refused" in outcomes
+
+
+def test_an_object_array_is_refused_without_unsafe_advice(tmp_path):
+    path = tmp_path / "objects.npz"
+    np.savez(path, time=np.array([0.0, object()], dtype=object), q_a=np.zeros((2, 3)),
+             pose=np.zeros((2, 3)))
+    with pytest.raises(InvalidInput, match="holds object arrays, which are not loaded") as info:
+        Playback.load(path)
+    assert "allow_pickle" not in str(info.value) and "pickle.load" not in str(info.value)
+
+
+def test_playback_saves_atomically_under_the_name_given(tmp_path):
+    motion = Playback(np.array([0.0, 1.0]), np.zeros((2, 3)), np.ones((2, 3)))
+    path = motion.save(tmp_path / "motion.data")  # no .npz appended
+    assert path == tmp_path / "motion.data" and sorted(tmp_path.iterdir()) == [path]
+    np.testing.assert_array_equal(Playback.load(path).pose, np.ones((2, 3)))

@@ -6,19 +6,15 @@ them with what Pinocchio computes for the same configuration.
 """
 
 import io
-import shutil
 import signal
-import types
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import require
+from helpers import chromium_path, circle_motion
 
-import rrr_pin
 from rrr_pin.model.kinematics import platform_vertices
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMIUM_ARGS = [
     "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -28,21 +24,16 @@ PAGE_TIMEOUT_MS = 20_000
 TOLERANCE = 2e-6  # three.js stores matrices in float32 [m]
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return rrr_pin.Robot.from_profile("paper")
+pytestmark = pytest.mark.requires("chromium", "playwright")
 
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    require(CHROMIUM is not None, "chromium not installed (apt-get install chromium)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        require(False, "playwright not installed (pip install playwright)")
+    from playwright.sync_api import sync_playwright
+
     with sync_playwright() as playwright:
         context = playwright.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM,
+            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=chromium_path(),
             headless=True, args=CHROMIUM_ARGS, viewport={"width": 800, "height": 600},
         )
         yield context
@@ -50,10 +41,10 @@ def browser(tmp_path_factory):
 
 
 @pytest.fixture
-def viewer(robot):
+def viewer(paper_robot):
     from rrr_pin.viewer.viewer import Viewer
 
-    with Viewer(robot) as viewer:
+    with Viewer(paper_robot) as viewer:
         yield viewer
 
 
@@ -64,14 +55,6 @@ def page(browser):
     yield page
     page.close()
 
-
-def circle_motion(robot, samples=64):
-    """The paper's circle (23) through the IK, as a result-like object."""
-    time = np.linspace(0.0, 6.3, samples)
-    pose = np.column_stack((0.21 - 0.01 * np.cos(time), 0.21 + 0.01 * np.sin(time),
-                            np.zeros(samples)))
-    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
-    return types.SimpleNamespace(time=time, q_a=q_a, pose=pose, pose_desired=pose.copy())
 
 
 def expected_visuals(robot, viewer, q_a, pose):
@@ -134,13 +117,13 @@ def open_live(page, viewer, robot):
     return names
 
 
-def test_page_connects_and_shows_every_link_where_pinocchio_puts_it(page, viewer, robot):
+def test_page_connects_and_shows_every_link_where_pinocchio_puts_it(page, viewer, paper_robot):
     pose = np.array([0.23, 0.20, 0.1])
-    q_a = robot.inverse_kinematics(pose)
+    q_a = paper_robot.inverse_kinematics(pose)
     np.testing.assert_allclose(viewer.display(q_a, pose), pose, atol=1e-12)
-    names = open_live(page, viewer, robot)
-    assert len(names) == len(robot.visual_model.geometryObjects) == 10
-    assert_page_shows(page, robot, viewer, q_a, pose)
+    names = open_live(page, viewer, paper_robot)
+    assert len(names) == len(paper_robot.visual_model.geometryObjects) == 10
+    assert_page_shows(page, paper_robot, viewer, q_a, pose)
     # The filled triangle's vertices in the page are the platform vertices B_i, and every
     # distal link's far end (its box centre + l2/2 along the link) closes on one of them.
     triangle = page.evaluate("""() => {
@@ -156,27 +139,28 @@ def test_page_connects_and_shows_every_link_where_pinocchio_puts_it(page, viewer
         return out;
     }""")
     vertices_world = np.array(triangle)[:, :2] - viewer.scene_in_meshcat[:2, 3]
-    np.testing.assert_allclose(vertices_world, platform_vertices(robot.params, pose), atol=1e-6)
+    expected = platform_vertices(paper_robot.params, pose)
+    np.testing.assert_allclose(vertices_world, expected, atol=1e-6)
     shown = page_matrices(page, names)
     for i in (1, 2, 3):
         box = shown[f"distal_{i}_0"]
-        tip = box @ np.array([robot.params.distal.length / 2, 0.0, 0.0, 1.0])
+        tip = box @ np.array([paper_robot.params.distal.length / 2, 0.0, 0.0, 1.0])
         np.testing.assert_allclose(tip[:2] - viewer.scene_in_meshcat[:2, 3],
                                    vertices_world[i - 1], atol=1e-6)
 
 
-def test_display_after_connection_moves_the_links(page, viewer, robot):
-    names = open_live(page, viewer, robot)
+def test_display_after_connection_moves_the_links(page, viewer, paper_robot):
+    names = open_live(page, viewer, paper_robot)
     before = page_matrices(page, names)
     pose = np.array([0.20, 0.22, -0.15])
-    q_a = robot.inverse_kinematics(pose)
+    q_a = paper_robot.inverse_kinematics(pose)
     viewer.display(q_a)  # FK from the last pose shown (the nominal one)
     page.wait_for_function(
         """([name, x]) => Math.abs(viewer.scene_tree.find(["meshcat", "rrr_pin", "visuals",
              name]).object.matrix.elements[12] - x) > 1e-9""",
         arg=["distal_1_0", float(before["distal_1_0"][0, 3])],
     )
-    assert_page_shows(page, robot, viewer, q_a, pose)
+    assert_page_shows(page, paper_robot, viewer, q_a, pose)
     moved = page_matrices(page, names)
     assert not np.allclose(moved["active_1_0"], before["active_1_0"], atol=1e-4)
     assert np.allclose(moved["base_0"], before["base_0"])  # the base does not move
@@ -190,8 +174,8 @@ def screenshot_pixels(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=int)
 
 
-def test_screenshot_shows_the_robot(page, viewer, robot):
-    open_live(page, viewer, robot)
+def test_screenshot_shows_the_robot(page, viewer, paper_robot):
+    open_live(page, viewer, paper_robot)
     info = page.evaluate("() => viewer.renderer.info.render.triangles")
     assert info > 0
     with_robot = screenshot_pixels(page)
@@ -200,12 +184,12 @@ def test_screenshot_shows_the_robot(page, viewer, robot):
     page.wait_for_function("() => !viewer.scene_tree.find(['meshcat', 'rrr_pin']).object.visible")
     without_robot = screenshot_pixels(page)
     changed = np.any(np.abs(with_robot - without_robot) > 30, axis=2)
-    # The robot covers a visible part of the 800 x 600 view (measured: about 3 %).
-    assert changed.mean() > 0.01, f"robot covers only {changed.mean():.2%} of the screenshot"
+    # The paper_robot covers a visible part of the 800 x 600 view (measured: about 3 %).
+    assert changed.mean() > 0.01, f"paper_robot covers only {changed.mean():.2%} of the screenshot"
 
 
-def test_camera_is_placed_through_the_rotated_object_node(page, viewer, robot):
-    open_live(page, viewer, robot)
+def test_camera_is_placed_through_the_rotated_object_node(page, viewer, paper_robot):
+    open_live(page, viewer, paper_robot)
     eye_in_world = np.array([0.6, -0.2, 0.7])
     viewer.set_camera(eye_in_world)
     page.wait_for_timeout(100)
@@ -220,11 +204,11 @@ def test_camera_is_placed_through_the_rotated_object_node(page, viewer, robot):
     np.testing.assert_allclose(eye_in_page, expected, atol=1e-6)
 
 
-def test_recorded_animation_scrubs_to_the_sampled_poses(page, viewer, robot):
-    motion = circle_motion(robot)
+def test_recorded_animation_scrubs_to_the_sampled_poses(page, viewer, paper_robot):
+    motion = circle_motion(paper_robot)
     fps, speed = 10.0, 2.0
     viewer.record(motion, speed=speed, fps=fps, play=False)
-    open_live(page, viewer, robot)
+    open_live(page, viewer, paper_robot)
     page.wait_for_function("() => viewer.animator.actions.length > 0")
     duration = page.evaluate("() => viewer.animator.duration")
     n_frames = int(np.floor(6.3 * fps / speed)) + 1
@@ -234,11 +218,11 @@ def test_recorded_animation_scrubs_to_the_sampled_poses(page, viewer, robot):
     for frame in (0, 7, n_frames - 1):
         page.evaluate("(t) => viewer.animator.seek(t)", frame / fps)
         sample = int(np.searchsorted(motion.time, frame * speed / fps, side="right") - 1)
-        assert_page_shows(page, robot, viewer, motion.q_a[sample], motion.pose[sample])
+        assert_page_shows(page, paper_robot, viewer, motion.q_a[sample], motion.pose[sample])
 
 
-def test_static_html_opens_from_file_with_scene_and_animation(page, viewer, robot, tmp_path):
-    motion = circle_motion(robot)
+def test_static_html_opens_from_file_with_scene_and_animation(page, viewer, paper_robot, tmp_path):
+    motion = circle_motion(paper_robot)
     viewer.record(motion, fps=5.0, play=False)
     pose = motion.pose[20]
     viewer.display(motion.q_a[20], pose)
@@ -246,7 +230,7 @@ def test_static_html_opens_from_file_with_scene_and_animation(page, viewer, robo
     html = viewer.static_html(path)
     assert path.read_text(encoding="utf-8") == html
     assert "http://" not in html.split("<script>")[0]  # nothing fetched from a server
-    names = [g.name for g in robot.visual_model.geometryObjects]
+    names = [g.name for g in paper_robot.visual_model.geometryObjects]
     page.goto(path.as_uri())
     page.wait_for_function("() => window.viewer !== undefined")
     page.wait_for_function(SCENE_READY, arg=names)
@@ -254,18 +238,19 @@ def test_static_html_opens_from_file_with_scene_and_animation(page, viewer, robo
     page.wait_for_function("() => viewer.animator.actions.length > 0")
     page.evaluate("() => { viewer.animator.play(); viewer.animator.pause(); }")
     page.evaluate("() => viewer.animator.seek(0)")
-    assert_page_shows(page, robot, viewer, motion.q_a[0], motion.pose[0])
+    assert_page_shows(page, paper_robot, viewer, motion.q_a[0], motion.pose[0])
     with_robot = screenshot_pixels(page)
     page.evaluate("""() => viewer.scene_tree.find(["meshcat", "rrr_pin"])
                              .set_property("visible", false)""")
     changed = np.any(np.abs(with_robot - screenshot_pixels(page)) > 30, axis=2)
-    assert changed.mean() > 0.01, f"robot covers only {changed.mean():.2%} of the page"
+    assert changed.mean() > 0.01, f"paper_robot covers only {changed.mean():.2%} of the page"
 
 
-def test_cli_view_serves_a_live_moving_robot(page, tmp_path):
-    from test_viewer_cli import alive, children_of, circle_file, start_view
+@pytest.mark.requires("linux-proc")
+def test_cli_view_serves_a_live_moving_robot(page, circle_result_file):
+    from test_viewer_cli import alive, children_of, start_view
 
-    process, match = start_view("--result", str(circle_file(tmp_path / "circle.npz")),
+    process, match = start_view("--result", str(circle_result_file),
                                 "--duration", "8", "--speed", "2")
     try:
         servers = children_of(process.pid)

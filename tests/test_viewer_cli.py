@@ -9,27 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import require
 
-import rrr_pin
-from rrr_pin.viewer.playback import Playback
-
-
-@pytest.fixture(autouse=True)
-def linux_proc():
-    require(Path("/proc/self/task").exists(), "needs Linux /proc")
+pytestmark = pytest.mark.requires("linux-proc")
 
 URL_LINE = re.compile(r"^http://127\.0\.0\.1:(\d+)/static/$")
-
-
-def circle_file(path: Path) -> Path:
-    """The paper's circle (23) through the IK, saved as a result file."""
-    robot = rrr_pin.Robot.from_profile("paper")
-    time_ = np.linspace(0.0, 6.3, 64)
-    pose = np.column_stack((0.21 - 0.01 * np.cos(time_), 0.21 + 0.01 * np.sin(time_),
-                            np.zeros(64)))
-    q_a = np.array([robot.inverse_kinematics(p) for p in pose])
-    return Playback(time_, q_a, pose, pose).save(path)
 
 
 def children_of(pid: int) -> set[int]:
@@ -72,8 +55,8 @@ def port_listens(port: int) -> bool:
     return False
 
 
-def test_ctrl_c_stops_the_viewer_and_its_server(tmp_path):
-    process, match = start_view("--result", str(circle_file(tmp_path / "circle.npz")))
+def test_ctrl_c_stops_the_viewer_and_its_server(circle_result_file):
+    process, match = start_view("--result", str(circle_result_file))
     try:
         port = int(match.group(1))
         servers = children_of(process.pid)
@@ -90,10 +73,10 @@ def test_ctrl_c_stops_the_viewer_and_its_server(tmp_path):
     assert not port_listens(port)
 
 
-def test_duration_ends_the_viewer_and_html_is_written(tmp_path):
+def test_duration_ends_the_viewer_and_html_is_written(circle_result_file, tmp_path):
     html = tmp_path / "view.html"
     start = time.monotonic()
-    process, match = start_view("--result", str(circle_file(tmp_path / "circle.npz")),
+    process, match = start_view("--result", str(circle_result_file),
                                 "--duration", "1.5", "--html", str(html))
     try:
         servers = children_of(process.pid)
@@ -115,8 +98,28 @@ def test_missing_result_file_is_a_clear_error(tmp_path):
     run = subprocess.run([sys.executable, "-m", "rrr_pin.cli", "view", "--result", str(missing)],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 2
-    assert f"result: expected an existing .npz file, got '{missing}'" in run.stderr
+    assert f"result: expected an existing file (an .npz file with the arrays time, q_a, pose), " \
+           f"got '{missing}'" in run.stderr
     assert run.stdout == ""  # no server was started, so no URL
+
+
+def test_a_corrupt_result_file_is_a_one_line_error(circle_result_file, capsys):
+    from rrr_pin.cli import main
+
+    valid = circle_result_file.read_bytes()
+    middle = len(valid) // 2
+    circle_result_file.write_bytes(valid[:middle] + b"\xff" * 16 + valid[middle + 16:])
+    assert main(["view", "--result", str(circle_result_file)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # refused before a server started
+    assert captured.err.startswith("rrr-pin view: error: result: expected an .npz file with the "
+                                   "arrays time, q_a, pose (it is damaged")
+    assert len(captured.err.strip().splitlines()) == 1
+    np.savez(circle_result_file, time=np.array([0.0, None]), q_a=np.zeros((2, 3)),
+             pose=np.zeros((2, 3)))
+    assert main(["view", "--result", str(circle_result_file)]) == 2
+    err = capsys.readouterr().err  # numpy's advice to load it unsafely stays out
+    assert "holds object arrays, which are not loaded" in err and "pickle" not in err
 
 
 def test_controller_run_is_simulated_after_the_url_is_shown(tmp_path):
@@ -134,9 +137,9 @@ def test_controller_run_is_simulated_after_the_url_is_shown(tmp_path):
 
 
 @pytest.mark.parametrize(("flags", "message"), [
-    (("--speed", "-2"), "speed: expected a number > 0, got -2"),
+    (("--speed", "-2"), "speed: expected a finite number > 0, got -2.0"),
     (("--speed", "nan"), "speed: expected"),
-    (("--duration", "-1"), "duration: expected a number >= 0, got -1"),
+    (("--duration", "-1"), "duration: expected a finite number >= 0 [s], got -1.0"),
 ])
 def test_bad_speed_or_duration_is_refused_before_a_server_starts(flags, message):
     process = subprocess.Popen([sys.executable, "-m", "rrr_pin.cli", "view", *flags],

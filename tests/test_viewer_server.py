@@ -11,14 +11,11 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import require
 
+from rrr_pin import InvalidInput
 from rrr_pin.viewer.server import LOOPBACK, MeshcatServer, ViewerServerError
 
-
-@pytest.fixture(autouse=True)
-def linux_proc():
-    require(Path("/proc/net/tcp").exists(), "needs Linux /proc")
+pytestmark = pytest.mark.requires("linux-proc")
 
 
 def listening_addresses(pid: int) -> set[tuple[str, int]]:
@@ -194,5 +191,5 @@ def test_failed_start_with_a_temporary_log_leaves_no_directory(tmp_path, monkeyp
 
 @pytest.mark.parametrize("port", [0, 70000, "7000", 1.5])
 def test_bad_port_is_refused(port):
-    with pytest.raises(ViewerServerError, match=r"port: expected an integer in \[1, 65535\]"):
+    with pytest.raises(InvalidInput, match=r"port: expected an integer in \[1, 65535\]"):
         MeshcatServer(port=port)

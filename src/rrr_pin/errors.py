@@ -1,6 +1,15 @@
-"""One exception hierarchy for rrr_pin; every error carries the data that caused it."""
+"""One exception hierarchy for rrr_pin, and the input checks every module shares.
+
+Every error raised on purpose is an `RrrPinError` and carries the data that caused it; bad
+input is an `InvalidInput` (a ValueError) or, for an argument of the wrong type, an
+`InvalidType` (also a TypeError). `as_vector` and `as_scalar` turn a value into a fresh float
+vector or a number, or raise `InvalidInput` saying what is allowed.
+"""
 
 from __future__ import annotations
+
+import math
+from numbers import Integral, Real
 
 import numpy as np
 
@@ -15,12 +24,19 @@ class InvalidInput(RrrPinError, ValueError):
     Attributes:
         name: name of the offending argument.
         value: what was given.
+        expected: what is allowed, in words (the range, shape or type).
     """
 
     def __init__(self, name: str, value, expected: str):
         self.name = name
         self.value = value
+        self.expected = expected
         super().__init__(f"{name}: expected {expected}, got {_short(value)}")
+
+
+class InvalidType(InvalidInput, TypeError):
+    """An argument of the wrong type (e.g. a dict where a `RobotParams` is needed); an
+    `InvalidInput` that is also a TypeError."""
 
 
 class UnreachablePose(RrrPinError, ValueError):
@@ -115,12 +131,21 @@ class GainOverflow(RrrPinError, RuntimeError):
 
 
 def _short(value) -> str:
-    if value is None or isinstance(value, (str, bytes)):
+    """`value` for a message: numbers as written, arrays rounded, anything else its repr."""
+    if value is None or isinstance(value, (str, bytes, bool)):
         return repr(value)[:80]
+    if isinstance(value, Integral):
+        return str(int(value))[:80]
+    if isinstance(value, Real):
+        text = f"{float(value):.6g}"
+        return text if any(c in text for c in ".ein") else text + ".0"  # 2.0 is not 2
     try:
-        return np.array2string(np.asarray(value, dtype=float), precision=6, separator=", ")
-    except (TypeError, ValueError):
+        array = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
         return repr(value)[:80]
+    if array.dtype.kind not in "biuf":  # strings, objects, ragged lists: as written
+        return repr(value)[:80]
+    return np.array2string(array, precision=6, separator=", ", threshold=12)
 
 
 def as_vector(name: str, value, size: int) -> np.ndarray:
@@ -134,3 +159,74 @@ def as_vector(name: str, value, size: int) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise InvalidInput(name, value, f"{size} finite numbers (no NaN or inf)")
     return array
+
+
+def as_scalar(name: str, value, *, minimum=None, maximum=None, above=None, below=None,
+              integer: bool = False, unit: str = ""):
+    """Return `value` as a float (an int with `integer`) within its allowed range, or raise.
+
+    Args:
+        name: the argument's name, for the message.
+        value: a finite real number (bools are refused); with `integer`, an integral one
+            (int or numpy integer; 2.0 is refused rather than truncated).
+        minimum, maximum: inclusive bounds: minimum <= value <= maximum.
+        above, below: exclusive bounds: above < value < below.
+        integer: require an integer and return an int.
+        unit: shown in brackets after the range, e.g. "s" gives "a finite number > 0 [s]".
+
+    Raises:
+        InvalidInput: not a finite real (an integer), or out of range; the message gives the
+            allowed range.
+
+    >>> as_scalar("rate", 100, above=0, unit="Hz")
+    100.0
+    >>> as_scalar("speed", 0, above=0, maximum=2000, unit="deg/s")
+    Traceback (most recent call last):
+    ...
+    rrr_pin.errors.InvalidInput: speed: expected a finite number in (0, 2000] [deg/s], got 0
+    """
+    if minimum is not None and above is not None or maximum is not None and below is not None:
+        raise TypeError("as_scalar: give at most one lower (minimum, above) and one upper "
+                        "(maximum, below) bound")
+    if integer:
+        number = int(value) if isinstance(value, Integral) and not isinstance(value, bool) \
+            else None
+    else:
+        number = _finite_float(value)
+    if number is None or not _within(number, minimum, maximum, above, below):
+        raise InvalidInput(name, value, _range_text(integer, minimum, maximum, above, below, unit))
+    return number
+
+
+def _finite_float(value) -> float | None:
+    """`value` as a finite float, or None for a non-real, a bool, NaN, inf or a huge int."""
+    if isinstance(value, bool) or not isinstance(value, Real):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
+
+
+def _within(number, minimum, maximum, above, below) -> bool:
+    return ((minimum is None or number >= minimum) and (maximum is None or number <= maximum)
+            and (above is None or number > above) and (below is None or number < below))
+
+
+def _range_text(integer, minimum, maximum, above, below, unit) -> str:
+    """Say what as_scalar allows: "an integer >= 1", "a finite number in (0, 2000] [deg/s]"."""
+    low = (f"[{minimum:g}" if minimum is not None else f"({above:g}" if above is not None
+           else None)
+    high = (f"{maximum:g}]" if maximum is not None else f"{below:g})" if below is not None
+            else None)
+    if low and high:
+        bounds = f" in {low}, {high}"
+    elif low:
+        bounds = f" {'>=' if minimum is not None else '>'} {low[1:]}"
+    elif high:
+        bounds = f" {'<=' if maximum is not None else '<'} {high[:-1]}"
+    else:
+        bounds = ""
+    kind = "an integer" if integer else "a finite number"
+    return kind + bounds + (f" [{unit}]" if unit else "")

@@ -1,10 +1,74 @@
-"""The controller protocol shared by CTC, hybrid SMC and the NN gain-tuned controller."""
+"""The controller contract and the base class shared by CTC, hybrid SMC and NN gain tuning.
+
+A controller is any object with the members of `ControllerProtocol`; `Controller` is the base
+our three laws share. A subclass that overrides the law (`_command`, `terms`, `compute`,
+`generic_compute`, `update`, `reset` or `gains`) always runs its own code: the compiled law
+(`rrr_pin.fast`) serves only a class whose law is exactly one of ours, decided once when the
+class is created (`Controller.compiled_law`).
+"""
 
 from __future__ import annotations
 
+from typing import ClassVar, Protocol, runtime_checkable
+
 import numpy as np
 
-from ..errors import InvalidInput, as_vector
+from ..errors import InvalidInput, RrrPinError, as_vector
+from ..fast.layout import KP, KV, LAW_SIZES
+from ..model.robot import fast_terms_of
+
+LAW_MEMBERS = ("_command", "terms", "compute", "generic_compute", "update", "reset", "gains")
+"""Members that define a law and its log: overriding any of them turns the compiled law off."""
+
+CONTROLLER_MEMBERS = ("name", "gains", "reset", "compute", "update")
+"""The members of `ControllerProtocol`, in the order they are checked."""
+
+
+@runtime_checkable
+class ControllerProtocol(Protocol):
+    """What `rrr_pin.sim.simulate` needs of a controller (duck typing is fine).
+
+    Attributes:
+        name: short label for reports.
+        gains: name -> (3,) array of the current gains (may be empty); logged each step.
+    """
+
+    name: str
+
+    @property
+    def gains(self) -> dict[str, np.ndarray]: ...
+
+    def reset(self, pose=None) -> None:
+        """Forget internal state; `pose` [m, m, rad] is the plant's assembled start pose."""
+
+    def compute(self, q_active, dq_active, q_d, dq_d, ddq_d) -> np.ndarray:
+        """Return the torques (3,) [N m] for the measured state and the reference."""
+
+    def update(self, q_active, dq_active, q_d, dq_d, dt: float) -> None:
+        """Adapt after a control step of `dt` [s]."""
+
+
+class NotAController(RrrPinError, TypeError):
+    """An object given as a controller lacks members of `ControllerProtocol`.
+
+    Attributes:
+        missing: the names of the missing (or not callable) members.
+    """
+
+    def __init__(self, controller, missing):
+        self.missing = tuple(missing)
+        super().__init__(
+            f"{type(controller).__name__} is not a controller: it lacks "
+            f"{', '.join(self.missing)} (a controller needs {', '.join(CONTROLLER_MEMBERS)}; "
+            "see docs/controllers.md, 'Writing your own controller')")
+
+
+def check_controller(controller) -> None:
+    """Raise `NotAController` naming every member of `ControllerProtocol` it lacks."""
+    missing = [m for m in CONTROLLER_MEMBERS if not hasattr(controller, m)
+               or (m in ("reset", "compute", "update") and not callable(getattr(controller, m)))]
+    if missing:
+        raise NotAController(controller, missing)
 
 
 def diagonal_gain(name: str, value, allow_zero: bool = False) -> np.ndarray:
@@ -30,10 +94,10 @@ def scalar_gain(name: str, value, allow_zero: bool = False) -> float:
 
 
 class Gain:
-    """A controller gain stored in the controller's law vector `_law` (the layout the compiled
-    laws read, `rrr_pin.fast.kernels.LAW_CTC`), so the fast path passes one array with no per-step
-    copying. Reading gives a copy ((3,) array, or a float when `size` is 1); assigning
-    validates (`diagonal_gain` / `scalar_gain`)."""
+    """A controller gain stored in the controller's `law_vector` at offset `start` (the
+    layout of `rrr_pin.fast.layout`, which the compiled laws read), so the fast path passes
+    one array with no per-step copying. Reading gives a copy ((3,) array, or a float when
+    `size` is 1); assigning validates (`diagonal_gain` / `scalar_gain`)."""
 
     def __init__(self, start: int, size: int = 3, allow_zero: bool = False):
         self.start, self.size, self.allow_zero = start, size, allow_zero
@@ -44,60 +108,82 @@ class Gain:
     def __get__(self, obj, owner=None):
         if obj is None:
             return self
-        values = obj._law[self.start:self.start + self.size]
+        values = obj.law_vector[self.start:self.start + self.size]
         return values.copy() if self.size == 3 else float(values[0])
 
     def __set__(self, obj, value):
         check = diagonal_gain if self.size == 3 else scalar_gain
-        obj._law[self.start:self.start + self.size] = check(self.name, value, self.allow_zero)
+        obj.law_vector[self.start:self.start + self.size] = check(self.name, value,
+                                                                  self.allow_zero)
+
+
+def law_overrides(cls) -> tuple[str, ...]:
+    """Return the members of `LAW_MEMBERS` that `cls` (or a class between it and the class
+    that declared its `law`) overrides: a non-empty result means its own code must run."""
+    mro = cls.__mro__
+    owner = next((k for k in mro if "law" in k.__dict__), None)
+    below = mro[:mro.index(owner)] if owner is not None else mro
+    return tuple(sorted({m for klass in below for m in LAW_MEMBERS if m in klass.__dict__}))
 
 
 class Controller:
     """A joint-space tracking controller built on the model it believes in.
 
-    Subclasses implement `_command`; `compute` is the call the simulator makes once per
-    control step (or at every integration stage in continuous mode), and `update` runs once
-    per control step after it, for controllers that adapt (the NN tuner).
+    Subclasses give the commanded joint acceleration in `_command(e, de, ddq_d)`; `compute`
+    is the call the simulator makes once per control step (or at every integration stage in
+    continuous mode) and returns tau = M_hat q'' + h_hat from the model's `terms`; `update`
+    runs once per control step after it, for controllers that adapt (the NN tuner).
 
     Attributes:
         model: the `Robot` whose M_hat and h_hat the law uses (may differ from the plant).
         name: short label for reports ("ctc", "smc", "nn").
+        pose: the model's last assembled platform pose [m, m, rad], the warm start of its FK.
+        law_vector: the gains in the layout the compiled law reads (see `Gain`).
+        law: class attribute, the `rrr_pin.fast.layout` code whose law-vector layout the
+            gains use (our three laws set it, subclasses inherit it); None for none.
+        compiled_law: class attribute, `law` when the class computes exactly that law, None
+            when it (or a class between it and the one declaring `law`) overrides a member
+            of `LAW_MEMBERS`: then its own code runs, never the compiled law.
     """
 
     name = "controller"
-    law_size = 0
-    """Length of the gains vector `_law` of the compiled law (see `Gain`)."""
+    law: ClassVar[int | None] = None
+    compiled_law: ClassVar[int | None] = None
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.compiled_law = None if law_overrides(cls) else cls.law
 
     def __init__(self, model):
         self.model = model
-        self._pose = model.params.nominal_pose
-        self._law = np.zeros(self.law_size)
+        self.pose = model.params.nominal_pose
+        law = type(self).law
+        self.law_vector = np.zeros(0 if law is None else LAW_SIZES[law])
+        self._fused = None if type(self).compiled_law is None else fast_terms_of(model)
 
     def reset(self, pose=None) -> None:
         """Forget internal state; `pose` is the warm start of the model's FK [m, m, rad]."""
-        self._pose = self.model.params.nominal_pose if pose is None else as_vector("pose", pose, 3)
+        self.pose = self.model.params.nominal_pose if pose is None else as_vector("pose", pose, 3)
 
     def terms(self, q_active, dq_active):
         """Return the model's (M_hat (3, 3) [kg m^2], h_hat (3,) [N m]) at the measured state
         (q_active [rad], dq_active [rad/s]), its FK warm-started from the last pose."""
-        M_hat, h_hat, self._pose = self.model.terms(q_active, dq_active, self._pose)
+        M_hat, h_hat, self.pose = self.model.terms(q_active, dq_active, self.pose)
         return M_hat, h_hat
 
     def compute(self, q_active, dq_active, q_d, dq_d, ddq_d) -> np.ndarray:
         """Return the actuator torques (3,) [N m] for the measured state (q_active [rad],
         dq_active [rad/s]) and the reference (q_d [rad], dq_d [rad/s], ddq_d [rad/s^2]).
 
-        Runs the law fused into the model's compiled fast path (`rrr_pin.fast.terms`), the
+        For our own laws this runs the law fused into the model's compiled fast path, the
         same numbers as `generic_compute` to rounding; anything unusual there (lists,
         non-finite input, a singular state, overflow) goes to `generic_compute`, which
         validates and raises the proper error."""
-        fast = getattr(self.model, "_fast_path", None) if self.law_size else None
-        law = getattr(fast(), "control_law", None) if fast is not None else None
-        if law is not None:
-            result = law(self.name, self._law, q_active, dq_active, self._pose, q_d, dq_d,
-                         ddq_d)
+        if self._fused is not None:
+            result = self._fused.control_law(self.compiled_law, self.law_vector, q_active,
+                                             dq_active, self.pose, q_d, dq_d, ddq_d)
             if result is not None:
-                tau, self._pose = result
+                tau, self.pose = result
                 return tau
         return self.generic_compute(q_active, dq_active, q_d, dq_d, ddq_d)
 
@@ -116,16 +202,28 @@ class Controller:
         return tau
 
     def _command(self, e, de, ddq_d) -> np.ndarray:
-        """Return the commanded joint acceleration q'' [rad/s^2]."""
-        raise NotImplementedError
+        """Return the commanded joint acceleration q'' [rad/s^2] for the joint error e [rad],
+        its rate de [rad/s] and the reference acceleration ddq_d [rad/s^2]."""
+        raise NotImplementedError(f"{type(self).__name__} must implement _command")
 
     def update(self, q_active, dq_active, q_d, dq_d, dt: float) -> None:
         """Adapt internal gains after a control step of `dt` [s]; default: nothing."""
 
+    def law_vector_for(self, dt_control: float) -> np.ndarray:
+        """Return the law vector the compiled loop starts from at control period
+        `dt_control` [s] (a fresh copy)."""
+        return self.law_vector.copy()
+
+    def adopt_compiled_state(self, law_vector: np.ndarray, pose: np.ndarray) -> None:
+        """Take the state a compiled run ended in: its gains (the NN's after the last update)
+        and the model's last assembled pose [m, m, rad]."""
+        self.law_vector[KP:KV + 3] = law_vector[KP:KV + 3]
+        self.pose = np.array(pose, dtype=float)
+
     @property
     def gains(self) -> dict[str, np.ndarray]:
-        """Current K_p [1/s^2] and K_v [1/s], each (3,) (copies); every law vector starts
-        with them. Empty for a controller without a law vector."""
-        if not self.law_size:
+        """Current K_p [1/s^2] and K_v [1/s], each (3,) (copies); {} for a controller without
+        a law vector (override it to log your own gains)."""
+        if type(self).law is None:
             return {}
-        return {"kp": self._law[0:3].copy(), "kv": self._law[3:6].copy()}
+        return {"kp": self.law_vector[KP:KP + 3].copy(), "kv": self.law_vector[KV:KV + 3].copy()}

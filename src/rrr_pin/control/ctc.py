@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..fast.layout import KP, KV, LAW_CTC
 from .base import Controller, Gain
 
 
@@ -23,9 +24,8 @@ class ComputedTorque(Controller):
     """
 
     name = "ctc"
-    law_size = 6
-    kp = Gain(0)
-    kv = Gain(3)
+    law = LAW_CTC
+    kp, kv = Gain(KP), Gain(KV)
 
     def __init__(self, model, kp=1000.0, kv=63.25):
         super().__init__(model)

@@ -4,22 +4,30 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import GainOverflow, as_vector
+from ..errors import GainOverflow, InvalidInput, as_vector
+from ..fast.layout import KP, KV, LAW_NN, NN_MU_P, NN_MU_V, NN_SCALE, NN_SLOPE, NN_YG
 from .base import Controller, Gain, diagonal_gain
 
+SIGMOID_SLOPES = {"printed": 2.0, "unit": 1.0}
+"""Readings of eq. (15) by the slope of f at the origin: "printed" takes Z = 2 x Y_g as
+printed (slope 2: small errors see doubled gains); "unit" takes Z = x Y_g, for which the
+factor 4 e^-Z / (1 + e^-Z)^2 of eq. (20) is exactly f'(x) (slope 1)."""
 
-def sigmoid_output(x: np.ndarray, yg: float) -> np.ndarray:
-    """Return f(x) of eq. (15): Psi (1 - e^-Z) / (1 + e^-Z), Psi = 2 / Y_g, Z = 2 x Y_g.
 
-    Equal to (2 / Y_g) tanh(Y_g x), written that way so that large |x| cannot overflow; its
-    magnitude is below Psi = 2 / Y_g and its slope at 0 is 2.
+def sigmoid_output(x: np.ndarray, yg: float, slope: float = 2.0) -> np.ndarray:
+    """Return f(x) of eq. (15): Psi (1 - e^-Z) / (1 + e^-Z), Psi = 2 / Y_g, Z = slope x Y_g.
+
+    Equal to (2 / Y_g) tanh(slope Y_g x / 2), written that way so that large |x| cannot
+    overflow; its magnitude is below Psi = 2 / Y_g and its slope at 0 is `slope` (2 as
+    printed, see `SIGMOID_SLOPES`).
     """
-    return (2.0 / yg) * np.tanh(yg * x)
+    return (2.0 / yg) * np.tanh(0.5 * slope * yg * x)
 
 
-def sigmoid_slope_factor(x: np.ndarray, yg: float) -> np.ndarray:
-    """Return 4 e^-Z / (1 + e^-Z)^2 of eq. (20), i.e. 1 / cosh(Y_g x)^2, in (0, 1]."""
-    return 1.0 / np.cosh(np.clip(yg * x, -350.0, 350.0)) ** 2
+def sigmoid_slope_factor(x: np.ndarray, yg: float, slope: float = 2.0) -> np.ndarray:
+    """Return 4 e^-Z / (1 + e^-Z)^2 of eq. (20) with Z = slope x Y_g, i.e.
+    1 / cosh(slope Y_g x / 2)^2, in (0, 1]."""
+    return 1.0 / np.cosh(np.clip(0.5 * slope * yg * x, -350.0, 350.0)) ** 2
 
 
 PAPER_INITIAL_GAINS = {False: {"kp0": 800.0, "kv0": 50.0}, True: {"kp0": 500.0, "kv0": 50.0}}
@@ -47,7 +55,9 @@ class NeuralGainTuning(Controller):
     - (13)-(14): the neuron's input is x_i = K_pi e_i + K_vi e'_i (the PD part of (13)); its
       output f(x_i) replaces that PD part, and q''_d is added outside: q'' = q''_d + f(x).
     - (15) as printed: Z = 2 x Y_g, so f(x) = (2/Y_g) tanh(Y_g x) has slope 2 at the origin
-      (the small-error gains act doubled) and saturates at Psi = 2 / Y_g.
+      (the small-error gains act doubled) and saturates at Psi = 2 / Y_g. This is the
+      default (`slope="printed"`); `slope="unit"` reads Z = x Y_g, the reading under which
+      the factor of (20) is exactly f' (see `SIGMOID_SLOPES`).
     - (18)-(20) are discrete: the gains change by Delta K once per control step, with no dt
       (so the adaptation speed is tied to the control rate; the paper's mu were tuned with
       that reading). Set `per_second=True` to use mu as rates [1/s] instead (Delta K x dt).
@@ -58,25 +68,31 @@ class NeuralGainTuning(Controller):
         kp0, kv0: initial gains (paper 800 and 50 without disturbance, 500 and 50 with).
         mu_p, mu_v: tuning speeds, scalars (paper 50000, 100).
         yg: sigmoid shape Y_g, a scalar (paper 0.01).
+        per_second: mu as rates [1/s] (Delta K x dt) instead of per control step.
+        slope: the reading of (15), "printed" (default) or "unit" (`SIGMOID_SLOPES`).
 
     Raises:
         GainOverflow (from `update`): the gain update (18)-(20) overflowed.
-        per_second: see above.
     """
 
     name = "nn"
-    law_size = 10
-    kp, kv = Gain(0), Gain(3)
-    mu_p, mu_v = Gain(6, size=1, allow_zero=True), Gain(7, size=1, allow_zero=True)
-    yg = Gain(8, size=1)
+    law = LAW_NN
+    kp, kv = Gain(KP), Gain(KV)
+    mu_p = Gain(NN_MU_P, size=1, allow_zero=True)
+    mu_v = Gain(NN_MU_V, size=1, allow_zero=True)
+    yg = Gain(NN_YG, size=1)
 
     def __init__(self, model, kp0=800.0, kv0=50.0, mu_p=50000.0, mu_v=100.0, yg=0.01,
-                 per_second=False):
+                 per_second=False, slope="printed"):
         super().__init__(model)
+        if slope not in SIGMOID_SLOPES:
+            raise InvalidInput("slope", slope, f"one of {sorted(SIGMOID_SLOPES)}")
         self.kp0 = diagonal_gain("kp0", kp0)
         self.kv0 = diagonal_gain("kv0", kv0)
         self.mu_p, self.mu_v, self.yg = mu_p, mu_v, yg
-        self._law[9] = 1.0  # the compiled law's update scale (unused by compute)
+        self.slope = slope
+        self.law_vector[NN_SLOPE] = SIGMOID_SLOPES[slope]
+        self.law_vector[NN_SCALE] = 1.0  # the compiled update's scale (set by the loop)
         self.per_second = bool(per_second)
         self.kp, self.kv = self.kp0, self.kv0
 
@@ -84,17 +100,24 @@ class NeuralGainTuning(Controller):
         super().reset(pose)
         self.kp, self.kv = self.kp0, self.kv0
 
+    def law_vector_for(self, dt_control):
+        vector = super().law_vector_for(dt_control)
+        vector[NN_SCALE] = dt_control if self.per_second else 1.0
+        return vector
+
     def _command(self, e, de, ddq_d):
-        return ddq_d + sigmoid_output(self.kp * e + self.kv * de, self.yg)
+        return ddq_d + sigmoid_output(self.kp * e + self.kv * de, self.yg,
+                                      SIGMOID_SLOPES[self.slope])
 
     def update(self, q_active, dq_active, q_d, dq_d, dt):
         e = as_vector("q_d", q_d, 3) - as_vector("q_active", q_active, 3)
         de = as_vector("dq_d", dq_d, 3) - as_vector("dq_active", dq_active, 3)
-        slope = sigmoid_slope_factor(self.kp * e + self.kv * de, self.yg)
+        slope = sigmoid_slope_factor(self.kp * e + self.kv * de, self.yg,
+                                     SIGMOID_SLOPES[self.slope])
         scale = dt if self.per_second else 1.0
         kp = self.kp + scale * self.mu_p * e * e * slope
         kv = self.kv + scale * self.mu_v * e * de * slope
         if not (np.all(np.isfinite(kp)) and np.all(np.isfinite(kv))):
             raise GainOverflow(self.name, self.kp, self.kv, e, de)
         # written as they come: (19) may shrink K_v, which assignment would refuse below 0
-        self._law[0:3], self._law[3:6] = kp, kv
+        self.law_vector[KP:KP + 3], self.law_vector[KV:KV + 3] = kp, kv

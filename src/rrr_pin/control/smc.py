@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..fast.layout import KP, KV, LAW_SMC, SMC_KS, SMC_LAM, SMC_PSI
 from .base import Controller, Gain
 
 
@@ -34,8 +35,9 @@ class HybridSlidingMode(Controller):
     """
 
     name = "smc"
-    law_size = 15
-    kp, kv, lam, ks, psi = Gain(0), Gain(3), Gain(6), Gain(9), Gain(12)
+    law = LAW_SMC
+    kp, kv, lam = Gain(KP), Gain(KV), Gain(SMC_LAM)
+    ks, psi = Gain(SMC_KS), Gain(SMC_PSI)
 
     def __init__(self, model, kp=1000.0, kv=63.25, lam=10.0, ks=(100.0, 50.0, 25.0),
                  psi=(0.08, 0.06, 0.02)):

@@ -1,9 +1,10 @@
 """The numba kernels of the fast path: FK Newton, closure projection W, W^T M W, the CTC,
-SMC and NN laws, and the closed-form tree dynamics and closed loop of `fast_loop`.
+SMC and NN laws, and the closed-form tree dynamics and the closed loop of `loop`.
 
 All numba code is in this one file because numba's cache checks only the file a function
 is defined in: a kernel compiled into another module would keep stale copies of these.
-`fast_terms` and `fast_loop` hold the Python glue.
+That is also why this one module runs past the ~350 lines every other module keeps to.
+`terms` and `loop` hold the Python glue.
 
 The readable reference is `kinematics.forward_kinematics` + `closure.ClosureSystem` +
 `dynamics.ReducedDynamics`; this module computes the same quantities for the 3-RRR in
@@ -29,15 +30,13 @@ on the right-hand side. Then M_hat = W^T M W and h_hat = W^T (M Wdot qdot_a + nl
 (eq. (5)). Everything is in SI units; coordinates are in Pinocchio's order
 q = (x, y, phi, theta_1, beta_1, theta_2, beta_2, theta_3, beta_3).
 
-The kernels return a status instead of raising: the caller (`fast_terms`) re-runs the
+The kernels return a status instead of raising: the caller (`terms`) re-runs the
 reference path on any status but OK, so that errors (InvalidInput, SingularConfiguration,
 ForwardKinematicsError) carry exactly the reference's data and thresholds.
 
-Per call (py-spy on `Robot.terms`, warm start 1e-6 off): Pinocchio's nonLinearEffects 31 %
-and crba 23 %, `assemble_kernel` (dispatch, Newton, W, drift) 19 %, `project_kernel` 12 %,
-the three output allocations 6 %. `FastTerms.control_law` fuses a control law, CTC (9), SMC
-or NN, into the second kernel (`assemble_law_kernel`, then `torque_kernel`) for the
-controllers' `compute`; `fast_loop` compiles a whole closed loop for any of the three
+`terms.FastTerms.control_law` fuses a control law (CTC, SMC or NN; gains in the law vector
+of `layout`) into the second kernel (`assemble_law_kernel`, then `torque_kernel`) for the
+controllers' `compute`; `loop` compiles a whole closed loop for any of the three
 (`closed_loop_kernel`).
 """
 
@@ -55,6 +54,24 @@ from ..conventions import (
     PLATFORM_VERTEX_ANGLES,
     SINGULARITY_THRESHOLD,
 )
+from .layout import (
+    KP,
+    KV,
+    LAW_CTC,
+    LAW_NN,
+    LAW_SIZES,
+    LAW_SMC,
+    NN_MU_P,
+    NN_MU_V,
+    NN_SCALE,
+    NN_SLOPE,
+    NN_YG,
+    SMC_KS,
+    SMC_LAM,
+    SMC_PSI,
+)
+
+LAW_SIZE_CTC, LAW_SIZE_SMC, LAW_SIZE_NN = LAW_SIZES[LAW_CTC], LAW_SIZES[LAW_SMC], LAW_SIZES[LAW_NN]
 
 if TYPE_CHECKING:
     from ..model.params import RobotParams
@@ -70,20 +87,20 @@ so the accept/raise decision is the reference's one."""
 # layout of the geometry vector `geom`
 _G_BASE, _G_LOCAL = 0, 6  # A_i (3 x 2) [m]; r_i in the platform frame (3 x 2) [m]
 _G_L1, _G_L2, _G_R, _G_MAXSTEP, _G_TOL, _G_ITER, _G_SING = 12, 13, 14, 15, 16, 17, 18
-_G_SIZE = 19
+G_SIZE = 19
 
 # layout of the work vector: geometry (19, padded to 20), q (9), v (9, padded to 10),
 # W (9 x 3, row-major), drift (9),
 # limb vectors c_i = l1 u(theta_i) and d_i = l2 u(theta_i + beta_i) (3 x 4: cx, cy, dx, dy)
 # and the commanded acceleration of the CTC law (3); q and v start on 16-byte boundaries
 # so that Pinocchio (eigenpy) maps them without a copy
-_W_Q, _W_V, _W_W, _W_DRIFT, _W_LIMBS, _W_ACC, _W_SIZE = 20, 30, 39, 66, 75, 87, 90
-_IDX_POSE, _IDX_ACTIVE, _IDX_PASSIVE = (0, 1, 2), (3, 5, 7), (4, 6, 8)
+W_Q, W_V, W_W, W_DRIFT, W_LIMBS, W_ACC, W_SIZE = 20, 30, 39, 66, 75, 87, 90
+IDX_POSE, IDX_ACTIVE, IDX_PASSIVE = (0, 1, 2), (3, 5, 7), (4, 6, 8)
 
 
 def geometry_vector(params: RobotParams) -> np.ndarray:
     """Return the packed geometry the kernels read (layout `_G_*`), shape (19,)."""
-    geom = np.zeros(_G_SIZE)
+    geom = np.zeros(G_SIZE)
     geom[_G_BASE:_G_BASE + 6] = params.base_joints.ravel()
     r = params.platform.circumradius
     geom[_G_LOCAL:_G_LOCAL + 6] = [
@@ -115,7 +132,7 @@ def _solve3(a00, a01, a02, a10, a11, a12, a20, a21, a22, b0, b1, b2):
 
 @njit(cache=True, inline="always")
 def _wrap(angle):
-    """Wrap to [-pi, pi) like `kinematics._wrap`."""
+    """Wrap to [-pi, pi) like `rrr_pin.conventions.wrap_angle`."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -220,7 +237,6 @@ def _passive_row(geom, W_x, W_y, W_phi, dx, dy, dot_da, dot_dc, own):
 
 
 _VEC = "float64[::1]"
-_empty = np.empty
 
 
 @njit(cache=True)
@@ -275,16 +291,16 @@ def assemble(work, t0, t1, t2, u0, u1, u2, x, y, phi):
     if det == 0.0:
         return NEAR_SINGULAR
     inv = 1.0 / det
-    q = _W_Q
+    q = W_Q
     work[q + 0], work[q + 1], work[q + 2] = x, y, phi
     work[q + 3], work[q + 4], work[q + 5] = t0, b0, t1
     work[q + 6], work[q + 7], work[q + 8] = b1, t2, b2
-    g = _W_LIMBS
+    g = W_LIMBS
     work[g + 0], work[g + 1], work[g + 2], work[g + 3] = c0x, c0y, d0x, d0y
     work[g + 4], work[g + 5], work[g + 6], work[g + 7] = c1x, c1y, d1x, d1y
     work[g + 8], work[g + 9], work[g + 10], work[g + 11] = c2x, c2y, d2x, d2y
-    # W (pin order rows, 3 columns) at offset _W_W, row-major
-    w = _W_W
+    # W (pin order rows, 3 columns) at offset W_W, row-major
+    w = W_W
     for k in range(27):
         work[w + k] = 0.0
     work[w + 0], work[w + 1], work[w + 2] = k00 * B0 * inv, k01 * B1 * inv, k02 * B2 * inv
@@ -309,14 +325,14 @@ def assemble(work, t0, t1, t2, u0, u1, u2, x, y, phi):
         work[w + 24 + j] = _passive_row(geom, wx, wy, wphi, d2x, d2y, da2, dc2, own2)
     # v = W dq_a
     for row in range(9):
-        work[_W_V + row] = (
+        work[W_V + row] = (
             work[w + 3 * row] * u0 + work[w + 3 * row + 1] * u1 + work[w + 3 * row + 2] * u2
         )
     # drift: same system with gamma_i = -thetadot^2 c - (thetadot + betadot)^2 d + phidot^2 a
-    vphi = work[_W_V + 2]
-    s0 = (u0 + work[_W_V + 4]) ** 2
-    s1 = (u1 + work[_W_V + 6]) ** 2
-    s2 = (u2 + work[_W_V + 8]) ** 2
+    vphi = work[W_V + 2]
+    s0 = (u0 + work[W_V + 4]) ** 2
+    s1 = (u1 + work[W_V + 6]) ** 2
+    s2 = (u2 + work[W_V + 8]) ** 2
     vphi2 = vphi * vphi
     g0x = -u0 * u0 * c0x - s0 * d0x + vphi2 * a0x
     g0y = -u0 * u0 * c0y - s0 * d0y + vphi2 * a0y
@@ -331,7 +347,7 @@ def assemble(work, t0, t1, t2, u0, u1, u2, x, y, phi):
     zy = (k10 * h0 + k11 * h1 + k12 * h2) * inv
     zphi = (k20 * h0 + k21 * h1 + k22 * h2) * inv
     l2sq = geom[_G_L2] * geom[_G_L2]
-    z = _W_DRIFT
+    z = W_DRIFT
     work[z + 0], work[z + 1], work[z + 2] = zx, zy, zphi
     work[z + 3], work[z + 5], work[z + 7] = 0.0, 0.0, 0.0
     work[z + 4] = (-d0y * zx + d0x * zy + zphi * da0 - (-d0y * g0x + d0x * g0y)) / l2sq
@@ -346,7 +362,7 @@ def assemble_kernel(work, q_active, dq_active, pose_guess):
     status (OK, BAD_INPUT, FK_SINGULAR, FK_FAILED, NEAR_SINGULAR)."""
     if q_active.shape[0] != 3 or dq_active.shape[0] != 3 or pose_guess.shape[0] != 3:
         return BAD_INPUT
-    if work.shape[0] != _W_SIZE:
+    if work.shape[0] != W_SIZE:
         return BAD_INPUT
     for k in range(3):
         if not (
@@ -366,7 +382,7 @@ def _project(work, M, nle):
     """M_hat = W^T M W and h_hat = W^T (M W-dot dq_a + nle) as scalars
     (m00, m01, m02, m11, m12, m22, h0, h1, h2); only M's upper triangle is read (CRBA's
     convention)."""
-    w, z = _W_W, _W_DRIFT
+    w, z = W_W, W_DRIFT
     m00 = m01 = m02 = m11 = m12 = m22 = h0 = h1 = h2 = 0.0
     for i in range(9):
         wi0, wi1, wi2 = work[w + 3 * i], work[w + 3 * i + 1], work[w + 3 * i + 2]
@@ -406,7 +422,7 @@ def project_kernel(work, M, nle, M_hat, h_hat, pose):
     M_hat[1, 0], M_hat[1, 1], M_hat[1, 2] = m01, m11, m12
     M_hat[2, 0], M_hat[2, 1], M_hat[2, 2] = m02, m12, m22
     h_hat[0], h_hat[1], h_hat[2] = h0, h1, h2
-    pose[0], pose[1], pose[2] = work[_W_Q], work[_W_Q + 1], work[_W_Q + 2]
+    pose[0], pose[1], pose[2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
     if not (math.isfinite(h0) and math.isfinite(h1) and math.isfinite(h2)):
         return BAD_INPUT
     return OK
@@ -417,18 +433,18 @@ def torque_kernel(work, M, nle, tau, pose):
     """Write tau = M_hat a + h_hat [N m] (a from `assemble_law_kernel`) and the pose;
     BAD_INPUT when tau overflowed (the caller's numpy law then raises)."""
     m00, m01, m02, m11, m12, m22, h0, h1, h2 = _project(work, M, nle)
-    a0, a1, a2 = work[_W_ACC], work[_W_ACC + 1], work[_W_ACC + 2]
+    a0, a1, a2 = work[W_ACC], work[W_ACC + 1], work[W_ACC + 2]
     tau[0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
     tau[1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
     tau[2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
-    pose[0], pose[1], pose[2] = work[_W_Q], work[_W_Q + 1], work[_W_Q + 2]
+    pose[0], pose[1], pose[2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
     for k in range(3):
         if not math.isfinite(tau[k]):
             return BAD_INPUT
     return OK
 
 
-def _entry_point(kernel):
+def entry_point(kernel):
     """The compiled function behind a numba dispatcher with one explicit signature.
 
     Calling it skips the dispatcher's type resolution (half the call cost here); it does no
@@ -443,7 +459,7 @@ def _entry_point(kernel):
 @njit(f"int64({_VEC}, {_VEC}, {_VEC}, {_VEC})", cache=True)
 def forward_kinematics_into(work, q_active, guess, pose):
     """Write the FK pose for `q_active` from `guess` into `pose`; return a status."""
-    if q_active.shape[0] != 3 or guess.shape[0] != 3 or work.shape[0] != _W_SIZE:
+    if q_active.shape[0] != 3 or guess.shape[0] != 3 or work.shape[0] != W_SIZE:
         return BAD_INPUT
     for k in range(3):
         if not (math.isfinite(q_active[k]) and math.isfinite(guess[k])):
@@ -481,11 +497,11 @@ def _limb_tree(work, dyn, i):
     m1, lc1, i1 = dyn[_D_M1], dyn[_D_LC1], dyn[_D_I1]
     m2, lc2, i2 = dyn[_D_M2], dyn[_D_LC2], dyn[_D_I2]
     gx, gy = dyn[_D_GX], dyn[_D_GY]
-    g = _W_LIMBS + 4 * i
+    g = W_LIMBS + 4 * i
     cx, cy, dx, dy = work[g] / l1, work[g + 1] / l1, work[g + 2] / l2, work[g + 3] / l2
     cos_b = cx * dx + cy * dy
     sin_b = cx * dy - cy * dx
-    u, w = work[_W_V + 3 + 2 * i], work[_W_V + 4 + 2 * i]
+    u, w = work[W_V + 3 + 2 * i], work[W_V + 4 + 2 * i]
     H = m2 * l1 * lc2 * sin_b
     ge_c = -gx * cy + gy * cx  # g^T E u(theta)
     ge_d = -gx * dy + gy * dx  # g^T E u(theta + beta)
@@ -514,7 +530,7 @@ def tree_terms_kernel(work, dyn, M, nle):
 @njit(cache=True)
 def _reduced(work, dyn):
     """Closed-form M_hat (6 entries) and h_hat (3) from the block structure of the tree."""
-    w, z = _W_W, _W_DRIFT
+    w, z = W_W, W_DRIFT
     mp, ip = dyn[_D_MP], dyn[_D_IP]
     wx0, wx1, wx2 = work[w], work[w + 1], work[w + 2]
     wy0, wy1, wy2 = work[w + 3], work[w + 4], work[w + 5]
@@ -569,7 +585,7 @@ def _reduced(work, dyn):
 @njit(cache=True)
 def _accel(work, dyn, q0, q1, q2, u0, u1, u2, t0, t1, t2):
     """Plant q'' (3) under torques t [N m], from the warm-start pose in work; + status."""
-    status = assemble(work, q0, q1, q2, u0, u1, u2, work[_W_Q], work[_W_Q + 1], work[_W_Q + 2])
+    status = assemble(work, q0, q1, q2, u0, u1, u2, work[W_Q], work[W_Q + 1], work[W_Q + 2])
     if status != OK:
         return 0.0, 0.0, 0.0, status
     m00, m01, m02, m11, m12, m22, h0, h1, h2 = _reduced(work, dyn)
@@ -578,26 +594,16 @@ def _accel(work, dyn, q0, q1, q2, u0, u1, u2, t0, t1, t2):
     return a0, a1, a2, OK if det != 0.0 else DIVERGED
 
 
-LAW_CTC, LAW_SMC, LAW_NN = 0, 1, 2
-"""Control-law codes of `closed_loop_kernel` (ComputedTorque, HybridSlidingMode,
-NeuralGainTuning); the layout of its `gains` vector per law:
-
-- LAW_CTC: kp (3) [1/s^2], kv (3) [1/s];
-- LAW_SMC: kp, kv, lam (3) [1/s], ks (3) [rad/s^2], psi (3) [rad/s];
-- LAW_NN: kp0, kv0 (the initial gains), mu_p, mu_v, yg, then the update scale (1, or the
-  control period [s] for ``per_second``)."""
-
-
 @njit(cache=True)
 def _law_accel(law, gains, kp, kv, e, de, ddq, j):
     """Commanded q''_j [rad/s^2] of joint j, with the operations of the numpy `_command`s."""
     if law == LAW_SMC:
-        s = de + gains[6 + j] * e
-        sat = min(max(s / gains[12 + j], -1.0), 1.0)
-        return ddq + kp * e + kv * de + gains[9 + j] * sat
+        s = de + gains[SMC_LAM + j] * e
+        sat = min(max(s / gains[SMC_PSI + j], -1.0), 1.0)
+        return ddq + kp * e + kv * de + gains[SMC_KS + j] * sat
     if law == LAW_NN:
-        yg = gains[8]
-        return ddq + (2.0 / yg) * math.tanh(yg * (kp * e + kv * de))
+        yg = gains[NN_YG]
+        return ddq + (2.0 / yg) * math.tanh(0.5 * gains[NN_SLOPE] * yg * (kp * e + kv * de))
     return ddq + kp * e + kv * de
 
 
@@ -609,7 +615,7 @@ def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d,
     gains."""
     if law != LAW_CTC and law != LAW_SMC and law != LAW_NN:
         return BAD_INPUT
-    size = 15 if law == LAW_SMC else (10 if law == LAW_NN else 6)
+    size = LAW_SIZE_SMC if law == LAW_SMC else (LAW_SIZE_NN if law == LAW_NN else LAW_SIZE_CTC)
     if gains.shape[0] != size:
         return BAD_INPUT
     for k in range(size):
@@ -625,7 +631,8 @@ def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d,
     if status != OK:
         return status
     for k in range(3):
-        work[_W_ACC + k] = _law_accel(law, gains, gains[k], gains[3 + k], q_d[k] - q_active[k],
+        work[W_ACC + k] = _law_accel(law, gains, gains[KP + k], gains[KV + k],
+                                      q_d[k] - q_active[k],
                                       dq_d[k] - dq_active[k], ddq_d[k], k)
     return OK
 
@@ -634,25 +641,27 @@ def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d,
 def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_ddq,
                        disturbance, law, gains, settings, out_q, out_dq, out_tau, out_pose,
                        out_gains):
-    """`simulate.simulate` with zero-order hold, compiled, for the law `law` (LAW_*).
+    """`rrr_pin.sim.simulate` with zero-order hold, compiled, for the law `law` (LAW_*).
 
-    state: q0 (3), dq0 (3), plant pose (3), model pose (3); gains: see LAW_CTC; settings:
-    dt [s] (RK4 step), substeps, torque limit [N m] (inf for none). out_gains (N, 6) gets
-    the kp, kv each tau was computed with; for LAW_NN gains[:6] ends as the gains after the
-    last update. Returns (status, k): OK and the number of control steps, or the first
-    failing step (the caller reruns the Python loop, which raises the error).
+    state: q0 (3), dq0 (3), plant pose (3), model pose (3); gains: the law vector
+    (`layout`); settings: dt [s] (RK4 step), substeps, torque limit [N m] (inf for none).
+    out_gains (N, 6) gets the kp, kv each tau was computed with; for LAW_NN gains[:6] ends
+    as the gains after the last update. Returns (status, k): OK and the number of control
+    steps, or the first failing step (the caller reruns the Python loop, which raises the
+    error).
     """
     n = ref_q.shape[0]
     dt, substeps, limit = settings[0], int(settings[1]), settings[2]
     q0, q1, q2, u0, u1, u2 = state[0], state[1], state[2], state[3], state[4], state[5]
-    kp0, kp1, kp2, kv0, kv1, kv2 = gains[0], gains[1], gains[2], gains[3], gains[4], gains[5]
+    kp0, kp1, kp2 = gains[KP], gains[KP + 1], gains[KP + 2]
+    kv0, kv1, kv2 = gains[KV], gains[KV + 1], gains[KV + 2]
     for j in range(3):
-        work_p[_W_Q + j] = state[6 + j]
-        work_m[_W_Q + j] = state[9 + j]
+        work_p[W_Q + j] = state[6 + j]
+        work_m[W_Q + j] = state[9 + j]
     for k in range(n):
         # controller: the model's terms at the measured state, warm-started FK, the law
         status = assemble(work_m, q0, q1, q2, u0, u1, u2,
-                          work_m[_W_Q], work_m[_W_Q + 1], work_m[_W_Q + 2])  # fmt: skip
+                          work_m[W_Q], work_m[W_Q + 1], work_m[W_Q + 2])  # fmt: skip
         if status != OK:
             return status, k
         m00, m01, m02, m11, m12, m22, h0, h1, h2 = _reduced(work_m, dyn_m)
@@ -672,29 +681,29 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
         out_gains[k, 0], out_gains[k, 1], out_gains[k, 2] = kp0, kp1, kp2
         out_gains[k, 3], out_gains[k, 4], out_gains[k, 5] = kv0, kv1, kv2
         if law == LAW_NN:  # NeuralGainTuning.update: the same errors, after tau
-            yg, scale = gains[8], gains[9]
-            sp, sv = scale * gains[6], scale * gains[7]
-            c0 = math.cosh(min(max(yg * (kp0 * e0 + kv0 * d0), -350.0), 350.0))
-            c1 = math.cosh(min(max(yg * (kp1 * e1 + kv1 * d1), -350.0), 350.0))
-            c2 = math.cosh(min(max(yg * (kp2 * e2 + kv2 * d2), -350.0), 350.0))
+            half, scale = 0.5 * gains[NN_SLOPE] * gains[NN_YG], gains[NN_SCALE]
+            sp, sv = scale * gains[NN_MU_P], scale * gains[NN_MU_V]
+            c0 = math.cosh(min(max(half * (kp0 * e0 + kv0 * d0), -350.0), 350.0))
+            c1 = math.cosh(min(max(half * (kp1 * e1 + kv1 * d1), -350.0), 350.0))
+            c2 = math.cosh(min(max(half * (kp2 * e2 + kv2 * d2), -350.0), 350.0))
             g0, g1, g2 = 1.0 / (c0 * c0), 1.0 / (c1 * c1), 1.0 / (c2 * c2)
             kp0, kv0 = kp0 + sp * e0 * e0 * g0, kv0 + sv * e0 * d0 * g0
             kp1, kv1 = kp1 + sp * e1 * e1 * g1, kv1 + sv * e1 * d1 * g1
             kp2, kv2 = kp2 + sp * e2 * e2 * g2, kv2 + sv * e2 * d2 * g2
             if not (math.isfinite(kp0 + kp1 + kp2) and math.isfinite(kv0 + kv1 + kv2)):
                 return BAD_INPUT, k
-            gains[0], gains[1], gains[2] = kp0, kp1, kp2
-            gains[3], gains[4], gains[5] = kv0, kv1, kv2
+            gains[KP], gains[KP + 1], gains[KP + 2] = kp0, kp1, kp2
+            gains[KV], gains[KV + 1], gains[KV + 2] = kv0, kv1, kv2
         # the plant's pose at the control instant (FK warm-started from its last pose)
         l1 = work_p[_G_L1]
         x, y, phi, _, _, status = _forward_kinematics(
             work_p, l1 * math.cos(q0), l1 * math.sin(q0), l1 * math.cos(q1), l1 * math.sin(q1),
-            l1 * math.cos(q2), l1 * math.sin(q2), work_p[_W_Q], work_p[_W_Q + 1],
-            work_p[_W_Q + 2],
+            l1 * math.cos(q2), l1 * math.sin(q2), work_p[W_Q], work_p[W_Q + 1],
+            work_p[W_Q + 2],
         )  # fmt: skip
         if status != OK:
             return status, k
-        work_p[_W_Q], work_p[_W_Q + 1], work_p[_W_Q + 2] = x, y, phi
+        work_p[W_Q], work_p[W_Q + 1], work_p[W_Q + 2] = x, y, phi
         out_pose[k, 0], out_pose[k, 1], out_pose[k, 2] = x, y, phi
         if max(abs(f0), abs(f1), abs(f2)) > limit:
             return TORQUE_LIMIT, k
@@ -703,7 +712,7 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
         t0 = f0 + disturbance[k, 0]
         t1 = f1 + disturbance[k, 1]
         t2 = f2 + disturbance[k, 2]
-        for _ in range(substeps):  # RK4 with the torque held, as simulate._rk4
+        for _ in range(substeps):  # RK4 with the torque held, as the Python loop
             k1a, k1b, k1c, s1 = _accel(work_p, dyn_p, q0, q1, q2, u0, u1, u2, t0, t1, t2)
             h = dt / 2
             k2a, k2b, k2c, s2 = _accel(work_p, dyn_p, q0 + h * u0, q1 + h * u1, q2 + h * u2,
@@ -728,6 +737,3 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
             return DIVERGED, k
     return OK, n
 
-
-closed_loop_ctc_kernel = closed_loop_kernel
-"""The former name (CTC only); `closed_loop_kernel` with LAW_CTC is that loop."""

@@ -13,21 +13,18 @@ import pinocchio as pin
 
 from ..errors import InvalidInput, RrrPinError, as_vector
 from .kernels import (
-    _G_SIZE,
-    _IDX_ACTIVE,
-    _IDX_PASSIVE,
-    _IDX_POSE,
-    _W_Q,
-    _W_SIZE,
-    _W_V,
     BAD_INPUT,
-    LAW_CTC,
-    LAW_NN,
-    LAW_SMC,
+    G_SIZE,
+    IDX_ACTIVE,
+    IDX_PASSIVE,
+    IDX_POSE,
     OK,
-    _entry_point,
+    W_Q,
+    W_SIZE,
+    W_V,
     assemble_kernel,
     assemble_law_kernel,
+    entry_point,
     forward_kinematics_into,
     geometry_vector,
     project_kernel,
@@ -36,7 +33,7 @@ from .kernels import (
 
 
 class FastTerms:
-    """Compiled `terms`, `forward_kinematics` and `control_law` (any `fast.LAW_*`: CTC (9),
+    """Compiled `terms`, `forward_kinematics` and `control_law` (any `layout.LAW_*`: CTC (9),
     SMC, NN, for the controllers' `compute`) of one `Robot`, built on its first call.
 
     Each holds its own Pinocchio data and work vector (not thread-safe, like `Robot.data`).
@@ -53,9 +50,10 @@ class FastTerms:
 
     def __init__(self, robot):
         self.robot = robot
-        self.terms, self.control_law = _terms_function(robot)
-        self.forward_kinematics = _forward_kinematics_function(robot, self.terms.work)
-        self.tree_ok = None  # set by fast_loop: closed-form tree == Pinocchio's
+        self.work = _work_vector(robot)
+        self.terms, self.control_law = _terms_function(robot, self.work)
+        self.forward_kinematics = _forward_kinematics_function(robot, self.work)
+        self.tree_ok = None  # set by `loop.loop_ready`: closed-form tree == Pinocchio's
 
     def __reduce__(self):
         # unpickles as None: the robot rebuilds its fast path on first use (the kernels'
@@ -81,32 +79,36 @@ def _forward_kinematics_function(robot, work):
     return forward_kinematics
 
 
-def _terms_function(robot):
-    """Return the functions (terms, control_law) sharing one work vector:
-
-    - `terms(q_active, dq_active, pose=None) -> (M_hat, h_hat, pose_assembled)`, fresh
-      arrays: M_hat (3, 3) [kg m^2], h_hat (3,) [N m], pose (3,) [m, m, rad];
-    - `control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d) -> (tau [N m],
-      pose_assembled)`: the torque of the law named `law` ("ctc": paper eq. (9), "smc" or
-      "nn", i.e. `fast.LAW_*`) with its gains vector (layout of `fast.LAW_CTC`) from the
-      same M_hat and h_hat, or None when an input is not a finite float64 3-vector, the
-      state is singular or unassembled, or the torque overflowed: the caller's validating
-      numpy law then raises the right error.
-    """
-    expected = (_IDX_POSE, _IDX_ACTIVE, _IDX_PASSIVE)
+def _work_vector(robot) -> np.ndarray:
+    """Return a fresh work vector (layout `kernels._W_*`) holding `robot`'s geometry."""
+    expected = (IDX_POSE, IDX_ACTIVE, IDX_PASSIVE)
     found = tuple(
         tuple(int(i) for i in idx) for idx in (robot.idx_pose, robot.idx_active, robot.idx_passive)
     )
     if found != expected:
         raise RrrPinError(f"fast path needs the joint order {expected}, got {found}")
+    work = np.zeros(W_SIZE)
+    work[:G_SIZE] = geometry_vector(robot.params)
+    return work
+
+
+def _terms_function(robot, work):
+    """Return the functions (terms, control_law) sharing the work vector `work`:
+
+    - `terms(q_active, dq_active, pose=None) -> (M_hat, h_hat, pose_assembled)`, fresh
+      arrays: M_hat (3, 3) [kg m^2], h_hat (3,) [N m], pose (3,) [m, m, rad];
+    - `control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d) -> (tau [N m],
+      pose_assembled)`: the torque of the law `law` (a `layout.LAW_*` code: CTC (9), SMC or
+      NN) with its law vector (`layout`) from the same M_hat and h_hat, or None when an
+      input is not a finite float64 3-vector, the state is singular or unassembled, or the
+      torque overflowed: the caller's validating numpy law then raises the right error.
+    """
     model = robot.model
     data = model.createData()
     nominal_pose = np.array(robot.params.nominal_pose, dtype=float)
-    work = np.zeros(_W_SIZE)
-    work[:_G_SIZE] = geometry_vector(robot.params)
-    q, v = work[_W_Q:_W_Q + 9], work[_W_V:_W_V + 9]
+    q, v = work[W_Q:W_Q + 9], work[W_V:W_V + 9]
     assemble = assemble_kernel  # the dispatcher: it type-checks the caller's arrays
-    project = _entry_point(project_kernel)
+    project = entry_point(project_kernel)
     crba, nle_of, empty = pin.crba, pin.nonLinearEffects, np.empty
 
     def terms(q_active, dq_active, pose=None):
@@ -133,17 +135,16 @@ def _terms_function(robot):
             )
         return M_hat, h_hat, pose_assembled
 
-    torque = _entry_point(torque_kernel)
+    torque = entry_point(torque_kernel)
 
     assemble_law = assemble_law_kernel  # the dispatcher: it type-checks the caller's arrays
-    codes = {"ctc": LAW_CTC, "smc": LAW_SMC, "nn": LAW_NN}
 
     def control_law(law, gains, q_active, dq_active, pose, q_d, dq_d, ddq_d):
         try:
             status = assemble_law(work, q_active, dq_active,
                                   nominal_pose if pose is None else pose, q_d, dq_d, ddq_d,
-                                  codes[law], gains)  # fmt: skip
-        except (TypeError, ValueError, KeyError):
+                                  law, gains)  # fmt: skip
+        except (TypeError, ValueError):
             return None
         if status != OK:
             return None
@@ -154,5 +155,4 @@ def _terms_function(robot):
             return None
         return tau, pose_assembled
 
-    terms.work = work
     return terms, control_law

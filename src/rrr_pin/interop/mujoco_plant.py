@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InvalidInput, as_vector
+from ..errors import InvalidInput, as_scalar, as_vector
 from ..model.params import RobotParams
 from .mjcf import MJCF_TIMESTEP, MujocoError, mjcf_string
 
@@ -70,13 +70,11 @@ class MujocoPlant:
         self._mujoco = mujoco
         self._robot = Robot(params)
         self.params = self._robot.params
-        timestep = float(as_vector("timestep", [timestep], 1)[0])
-        if not 0.0 < timestep <= 0.01:
-            raise InvalidInput("timestep", timestep, "a step in (0, 0.01] s")
+        timestep = as_scalar("timestep", timestep, above=0.0, maximum=0.01, unit="s")
         integrators = {"RK4": mujoco.mjtIntegrator.mjINT_RK4,
                        "Euler": mujoco.mjtIntegrator.mjINT_EULER,
                        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST}
-        if integrator not in integrators:
+        if not (isinstance(integrator, str) and integrator in integrators):
             raise InvalidInput("integrator", integrator, f"one of {sorted(integrators)}")
         try:
             self.model = mujoco.MjModel.from_xml_string(mjcf_string(self.params))
@@ -144,9 +142,7 @@ class MujocoPlant:
         tau = as_vector("tau_active", tau_active, 3)
         if np.max(np.abs(tau)) > MAX_PLANT_TORQUE:
             raise InvalidInput("tau_active", tau, f"|tau| <= {MAX_PLANT_TORQUE:g} N m")
-        dt = float(as_vector("dt", [dt], 1)[0])
-        if not 0.0 < dt <= MAX_PLANT_STEP:
-            raise InvalidInput("dt", dt, f"an interval in (0, {MAX_PLANT_STEP:g}] s")
+        dt = as_scalar("dt", dt, above=0.0, maximum=MAX_PLANT_STEP, unit="s")
         if self._instabilities():
             raise MujocoError("the plant diverged in an earlier step: call reset() first")
         n = max(1, math.ceil(dt / self.timestep - 1e-9))

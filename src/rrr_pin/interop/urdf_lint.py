@@ -35,7 +35,7 @@ from ..errors import InvalidInput
 from ..model.urdf import NAMESPACE
 
 PLANE_NORMAL = (0.0, 0.0, 1.0)
-"""Normal of the plane of motion, in the world frame (DESIGN.md: motion in XY)."""
+"""Normal of the plane of motion, in the world frame (docs/design.md: motion in XY)."""
 AXIS_TOLERANCE = 1e-9
 """Largest |sin| (revolute) or |cos| (prismatic) of the angle to the normal accepted."""
 INERTIA_TOLERANCE = 1e-12
@@ -188,6 +188,29 @@ def check_urdf(path_or_text, plane_normal=PLANE_NORMAL) -> list[Finding]:
         links[name] = link
         _check_inertial(link, findings)
     _check_numbers(root, findings)
+    joints, parents_of, children_of = _read_joints(root, links, findings)
+    for child, entries in parents_of.items():
+        if len(entries) > 1:
+            findings.append(Finding(
+                "multiple-parents", f"link {child!r}",
+                f"child of {len(entries)} joints ({', '.join(repr(j) for j, _ in entries)}); a "
+                "URDF is a tree: keep one parent and close the loop with a closure element "
+                f"(<rrr_pin:loop_closure> in namespace {NAMESPACE})",
+            ))
+    roots = [name for name in links if name not in parents_of]
+    if len(roots) != 1:
+        findings.append(Finding(
+            "root", "document", f"links with no parent: {roots}; a URDF needs exactly one root"
+        ))
+    else:
+        _check_axes(root, roots[0], links, joints, children_of, normal, findings)
+    _check_closures(root, links, findings)
+    return findings
+
+
+def _read_joints(root, links, findings):
+    """Return (joints by name, {child: [(joint, parent)]}, {parent: [(joint, child)]}),
+    reporting duplicate joint names and joints naming undeclared links."""
     joints, parents_of, children_of = {}, {}, {}
     for joint in root.findall("joint"):
         name = joint.get("name")
@@ -206,23 +229,7 @@ def check_urdf(path_or_text, plane_normal=PLANE_NORMAL) -> list[Finding]:
         if ends["parent"] in links and ends["child"] in links:
             parents_of.setdefault(ends["child"], []).append((name, ends["parent"]))
             children_of.setdefault(ends["parent"], []).append((name, ends["child"]))
-    for child, entries in parents_of.items():
-        if len(entries) > 1:
-            findings.append(Finding(
-                "multiple-parents", f"link {child!r}",
-                f"child of {len(entries)} joints ({', '.join(repr(j) for j, _ in entries)}); a "
-                "URDF is a tree: keep one parent and close the loop with a closure element "
-                f"(<rrr_pin:loop_closure> in namespace {NAMESPACE})",
-            ))
-    roots = [name for name in links if name not in parents_of]
-    if len(roots) != 1:
-        findings.append(Finding(
-            "root", "document", f"links with no parent: {roots}; a URDF needs exactly one root"
-        ))
-    else:
-        _check_axes(root, roots[0], links, joints, children_of, normal, findings)
-    _check_closures(root, links, findings)
-    return findings
+    return joints, parents_of, children_of
 
 
 def _is_vector(value) -> bool:

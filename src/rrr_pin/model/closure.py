@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import SingularConfiguration
+from ..errors import InvalidInput, SingularConfiguration
 from .urdf import LoopClosure
 
 MIN_INVERSE_CONDITION = 1e-10
@@ -45,7 +45,8 @@ class ClosureSystem:
         self, model: pin.Model, closures: Sequence[LoopClosure], independent: Sequence[int]
     ):
         if model.nq != model.nv:
-            raise ValueError(f"closures need nq == nv, got nq={model.nq}, nv={model.nv}")
+            raise InvalidInput("model", f"nq={model.nq}, nv={model.nv}",
+                               "nq == nv (revolute and prismatic joints only)")
         self.model = model
         self.data = model.createData()
         self.closures = tuple(closures)
@@ -54,19 +55,17 @@ class ClosureSystem:
             ids = []
             for frame in (c.frame1, c.frame2):
                 if not model.existFrame(frame):
-                    raise ValueError(
-                        f"closure {c.name!r} names frame {frame!r}, which the model does not have"
-                    )
+                    raise InvalidInput(f"closure {c.name!r} frame", frame, "a frame of the model")
                 ids.append(model.getFrameId(frame))
             self.frame_pairs.append((ids[0], ids[1], [_AXES[a] for a in c.axes]))
         self.independent = np.array(independent, dtype=int)
         self.dependent = np.setdiff1d(np.arange(model.nv), self.independent)
         n_rows = sum(len(axes) for _, _, axes in self.frame_pairs)
         if n_rows != len(self.dependent):
-            raise ValueError(
-                f"{n_rows} closure equations for {len(self.dependent)} dependent "
-                f"coordinates: the split must make J_d square"
-            )
+            raise InvalidInput("independent", self.independent,
+                               f"a split leaving as many dependent coordinates as closure "
+                               f"equations ({n_rows}), so that J_d is square; it leaves "
+                               f"{len(self.dependent)}")
 
     def residual(self, q: np.ndarray) -> np.ndarray:
         """Return Phi(q): frame1 minus frame2 positions along the closure axes [m]."""
@@ -83,24 +82,22 @@ class ClosureSystem:
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """Return J = dPhi/dq, shape (n_closure_rows, nv) [m/rad or 1]."""
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        rows = [
-            (
-                pin.getFrameJacobian(self.model, self.data, a, _LWA)[:3]
-                - pin.getFrameJacobian(self.model, self.data, b, _LWA)[:3]
-            )[axes]
-            for a, b, axes in self.frame_pairs
-        ]
-        return np.vstack(rows) if rows else np.zeros((0, self.model.nv))
+        return self._closure_rows(pin.getFrameJacobian)
 
     def jacobian_time_variation(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Return dJ/dt along velocity v, shape (n_closure_rows, nv)."""
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)
+        return self._closure_rows(pin.getFrameJacobianTimeVariation)
+
+    def _closure_rows(self, frame_matrix) -> np.ndarray:
+        """Stack frame1 minus frame2 of `frame_matrix(model, data, frame, LWA)` (a frame
+        Jacobian or its time variation, joint quantities already computed) on the closure
+        axes."""
         pin.updateFramePlacements(self.model, self.data)
         rows = [
             (
-                pin.getFrameJacobianTimeVariation(self.model, self.data, a, _LWA)[:3]
-                - pin.getFrameJacobianTimeVariation(self.model, self.data, b, _LWA)[:3]
+                frame_matrix(self.model, self.data, a, _LWA)[:3]
+                - frame_matrix(self.model, self.data, b, _LWA)[:3]
             )[axes]
             for a, b, axes in self.frame_pairs
         ]
@@ -184,7 +181,7 @@ class ClosureSystem:
         for `pin.constraintDynamics` (an independent check of the reduced dynamics).
 
         Raises:
-            ValueError: a closure on axes other than ("x", "y") (planar: the z rows hold
+            InvalidInput: a closure on axes other than ("x", "y") (planar: the z rows hold
                 by construction) or ("x", "y", "z").
         """
         models = pin.StdVec_RigidConstraintModel()
@@ -192,9 +189,9 @@ class ClosureSystem:
             # a planar closure (x, y) in a tree that moves in the plane is the 3D contact:
             # the z rows hold by construction; other subsets have no Pinocchio counterpart
             if tuple(c.axes) not in (("x", "y"), ("x", "y", "z")):
-                raise ValueError(f"closure {c.name!r} on axes {tuple(c.axes)}: "
-                                 f"rigid_constraint_models handles ('x', 'y') and "
-                                 f"('x', 'y', 'z') only (CONTACT_3D)")
+                raise InvalidInput(f"closure {c.name!r} axes", c.axes,
+                                   "('x', 'y') or ('x', 'y', 'z'): the axes "
+                                   "rigid_constraint_models handles (CONTACT_3D)")
             fa, fb = self.model.frames[a], self.model.frames[b]
             cm = pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_3D,

@@ -21,7 +21,9 @@ import pinocchio as pin
 from .closure import ClosureSystem
 
 
-def _symmetric_crba(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+def tree_mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """Return the open tree's joint-space mass matrix M(q) (nv, nv) [kg m^2, kg m, kg] by
+    CRBA, both triangles filled (`pin.crba` fills the upper one only)."""
     M = pin.crba(model, data, q)
     return np.triu(M) + np.triu(M, 1).T
 
@@ -44,14 +46,14 @@ class ReducedDynamics:
         """Return (M_hat (n, n) [kg m^2], h_hat (n,) [N m], W (nv, n), W-dot v_a (nv,)
         [rad/s^2 or m/s^2]) at (q, v_a)."""
         W, v, drift = self.closures.projection_and_drift(q, v_a)
-        M = _symmetric_crba(self.model, self.data, q)
+        M = tree_mass_matrix(self.model, self.data, q)
         nle = pin.nonLinearEffects(self.model, self.data, q, v)
         return W.T @ M @ W, W.T @ (M @ drift + nle), W, drift
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Return M_hat = W^T M W (n, n) [kg m^2]."""
         W = self.closures.projection(q)
-        return W.T @ _symmetric_crba(self.model, self.data, q) @ W
+        return W.T @ tree_mass_matrix(self.model, self.data, q) @ W
 
     def bias(self, q: np.ndarray, v_a: np.ndarray) -> np.ndarray:
         """Return h_hat = C_hat v_a + N_hat (n,) [N m]."""
@@ -68,7 +70,7 @@ class ReducedDynamics:
         W = self.closures.projection(q)
         v = W @ v_a
         W_dot = self.closures.projection_derivative(q, v)
-        M = _symmetric_crba(self.model, self.data, q)
+        M = tree_mass_matrix(self.model, self.data, q)
         C = pin.computeCoriolisMatrix(self.model, self.data, q, v)
         return W.T @ M @ W_dot + W.T @ C @ W
 

@@ -29,6 +29,7 @@ from ..conventions import (
     FK_TOLERANCE,
     PLATFORM_VERTEX_ANGLES,
     SINGULARITY_THRESHOLD,
+    wrap_angle,
 )
 from ..errors import ForwardKinematicsError, SingularConfiguration, UnreachablePose, as_vector
 from .params import RobotParams
@@ -61,11 +62,6 @@ def elbows(params: RobotParams, q_active) -> np.ndarray:
     )
 
 
-def _wrap(angle):
-    """Wrap to [-pi, pi)."""
-    return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
-
-
 def inverse_kinematics(params: RobotParams, pose) -> np.ndarray:
     """Return the actuated angles theta (3,) [rad] that place the platform at `pose`.
 
@@ -90,14 +86,14 @@ def inverse_kinematics_batch(params: RobotParams, poses: np.ndarray) -> np.ndarr
         raise UnreachablePose(poses[n], i + 1, rho[n, i], (lo, hi))
     cos_alpha = np.clip((l1 * l1 + rho * rho - l2 * l2) / (2 * l1 * rho), -1.0, 1.0)
     mode = np.asarray(params.working_mode, dtype=float)
-    return _wrap(np.arctan2(d[..., 1], d[..., 0]) - mode * np.arccos(cos_alpha))
+    return wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - mode * np.arccos(cos_alpha))
 
 
 def passive_angles(params: RobotParams, q_active, pose) -> np.ndarray:
     """Return the elbow angles beta (3,) [rad], in [-pi, pi), of an assembled configuration."""
     theta = as_vector("q_active", q_active, 3)
     link = platform_vertices(params, pose) - elbows(params, theta)
-    return _wrap(np.arctan2(link[:, 1], link[:, 0]) - theta)
+    return wrap_angle(np.arctan2(link[:, 1], link[:, 0]) - theta)
 
 
 def _closure_residual(params, elbow, pose):

@@ -1,7 +1,7 @@
 """Geometry, inertia and working mode of a 3-RRR planar parallel manipulator.
 
 Defaults are Table 1 of the source paper. The conventions (base triangle, vertex angles, the
-meaning of the working mode) are those of DESIGN.md:
+meaning of the working mode) are those of docs/design.md:
 
 - base joints A1 = (0, 0), A2 = (s, 0), A3 = (s/2, s sqrt(3)/2) for a base side s [m];
 - platform vertex i at P + R(phi) r (cos a_i, sin a_i), a = (210, 330, 90) deg, r the
@@ -21,16 +21,19 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InvalidInput, InvalidType, as_scalar
+
 _NAME = re.compile(r"[A-Za-z0-9_.+%-]+")
 """Characters allowed in `RobotParams.name`."""
+_UNITS = {"length": "m", "circumradius": "m", "mass": "kg", "inertia_z": "kg m^2"}
 
 
-def _check_positive(owner: str, name: str, value: float, upper: float = math.inf) -> None:
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        raise ValueError(f"{owner}.{name} must be a number, got {value!r}")
-    if not (0.0 < value < upper) or not math.isfinite(value):
-        bound = "" if upper == math.inf else f" and below {upper:g}"
-        raise ValueError(f"{owner}.{name} must be finite, positive{bound}; got {value!r}")
+def _positive_fields(owner: str, body) -> None:
+    """Check that every field of the dataclass `body` is a finite number > 0; store floats."""
+    for f in fields(body):
+        value = as_scalar(f"{owner}.{f.name}", getattr(body, f.name), above=0.0,
+                          unit=_UNITS[f.name])
+        object.__setattr__(body, f.name, value)
 
 
 @dataclass(frozen=True)
@@ -49,8 +52,7 @@ class LinkParams:
     inertia_z: float
 
     def __post_init__(self):
-        for name in ("length", "mass", "inertia_z"):
-            _check_positive("link", name, getattr(self, name))
+        _positive_fields("link", self)
 
 
 @dataclass(frozen=True)
@@ -68,10 +70,7 @@ class PlatformParams:
     inertia_z: float
 
     def __post_init__(self):
-        for name in ("circumradius", "mass", "inertia_z"):
-            _check_positive("platform", name, getattr(self, name))
-
-
+        _positive_fields("platform", self)
 
 
 @dataclass(frozen=True)
@@ -105,40 +104,31 @@ class RobotParams:
         # that need no escaping there, and no "--", which would end the comment
         if not (isinstance(name, str) and 0 < len(name) <= 64 and _NAME.fullmatch(name)
                 and "--" not in name):
-            raise ValueError(f"params.name must be 1 to 64 characters from [A-Za-z0-9_.+%-] "
-                             f"(letters, digits, '_', '.', '+', '%', '-'), without '--'; "
-                             f"got {self.name!r}")
-        _check_positive("params", "base_side", self.base_side)
-        for name, kind in (
-            ("active", LinkParams),
-            ("distal", LinkParams),
-            ("platform", PlatformParams),
-        ):
+            raise InvalidInput("params.name", name, "1 to 64 characters from [A-Za-z0-9_.+%-] "
+                               "(letters, digits, '_', '.', '+', '%', '-'), without '--'")
+        object.__setattr__(self, "base_side",
+                           as_scalar("params.base_side", self.base_side, above=0.0, unit="m"))
+        for name, kind in (("active", LinkParams), ("distal", LinkParams),
+                           ("platform", PlatformParams)):
             if not isinstance(getattr(self, name), kind):
-                raise ValueError(f"params.{name} must be a {kind.__name__}")
+                raise InvalidType(f"params.{name}", getattr(self, name), f"a {kind.__name__}")
         mode = _tuple_or_empty(self.working_mode)
         if len(mode) != 3 or any(
             not isinstance(m, Real) or isinstance(m, bool) or m not in (-1, 1) for m in mode
         ):
-            raise ValueError(
-                "params.working_mode must be three values, each +1 or -1; "
-                f"got {self.working_mode!r}"
-            )
+            raise InvalidInput("params.working_mode", self.working_mode,
+                               "three values, each +1 or -1")
         object.__setattr__(self, "working_mode", tuple(int(m) for m in mode))
         gravity = _tuple_or_empty(self.gravity)
-        if len(gravity) != 3 or not all(
-            isinstance(g, (int, float)) and math.isfinite(g) for g in gravity
-        ):
-            raise ValueError(
-                f"params.gravity must be three finite numbers [m/s^2]; got {gravity!r}"
-            )
-        object.__setattr__(self, "gravity", tuple(float(g) for g in gravity))
+        if len(gravity) != 3:
+            raise InvalidInput("params.gravity", self.gravity, "three finite numbers [m/s^2]")
+        object.__setattr__(self, "gravity", tuple(
+            as_scalar(f"params.gravity[{i}]", g, unit="m/s^2") for i, g in enumerate(gravity)))
         if self.platform.circumradius * math.sqrt(3) >= self.base_side:
-            raise ValueError(
-                f"params.platform.circumradius must be below base_side/sqrt(3) = "
-                f"{self.base_side / math.sqrt(3):.4g} m (platform smaller than base); got "
-                f"{self.platform.circumradius!r}"
-            )
+            raise InvalidInput(
+                "params.platform.circumradius", self.platform.circumradius,
+                f"a radius below base_side/sqrt(3) = {self.base_side / math.sqrt(3):.4g} m "
+                f"(platform smaller than base)")
 
     @property
     def reach(self) -> tuple[float, float]:
@@ -161,8 +151,8 @@ class RobotParams:
     def scaled(self, factor: float, name: str | None = None) -> RobotParams:
         """Return a geometrically similar robot (same material): lengths x factor,
         masses x factor^3, inertias x factor^5."""
-        _check_positive("scaled", "factor", factor, upper=1e3)
-        s, m, i = factor, factor**3, factor**5
+        s = as_scalar("factor", factor, above=0.0, below=1e3)
+        m, i = s**3, s**5
 
         def link(p):
             return replace(p, length=p.length * s, mass=p.mass * m, inertia_z=p.inertia_z * i)
@@ -183,9 +173,7 @@ class RobotParams:
 
     def with_inertia_error(self, fraction: float, name: str | None = None) -> RobotParams:
         """Return the same geometry with every mass and inertia multiplied by (1 + fraction)."""
-        if not isinstance(fraction, Real) or not math.isfinite(fraction) or fraction <= -1:
-            raise ValueError(f"inertia error fraction must be finite and > -1; got {fraction!r}")
-        k = 1.0 + fraction
+        k = 1.0 + as_scalar("inertia error fraction", fraction, above=-1.0)
 
         def body(p):
             return replace(p, mass=p.mass * k, inertia_z=p.inertia_z * k)
@@ -209,11 +197,11 @@ class RobotParams:
     def from_dict(cls, data: dict) -> RobotParams:
         """Build from a nested dict as written by `to_dict`; unknown keys are an error."""
         if not isinstance(data, dict):
-            raise ValueError(f"params must be a table/object, got {type(data).__name__}")
+            raise InvalidType("params", data, "a table/object of parameter fields")
         known = {f.name for f in fields(cls)}
         unknown = set(data) - known
         if unknown:
-            raise ValueError(f"unknown params field(s) {sorted(unknown)}; allowed: {sorted(known)}")
+            raise InvalidInput("params fields", sorted(unknown), f"fields among {sorted(known)}")
         kwargs = dict(data)
         for name, kind in (
             ("active", LinkParams),
@@ -225,7 +213,7 @@ class RobotParams:
         for name in ("working_mode", "gravity"):
             if name in kwargs:
                 if not isinstance(kwargs[name], (list, tuple)):
-                    raise ValueError(f"params.{name} must be a list, got {kwargs[name]!r}")
+                    raise InvalidType(f"params.{name}", kwargs[name], "a list")
                 kwargs[name] = tuple(kwargs[name])
         return cls(**kwargs)
 
@@ -239,25 +227,28 @@ class RobotParams:
         elif path.suffix == ".json":
             path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
         else:
-            raise ValueError(f"params file must end in .toml or .json, got {path.name!r}")
+            raise InvalidInput("params file", path.name, "a name ending in .toml or .json")
 
     @classmethod
     def load(cls, path: str | Path) -> RobotParams:
-        """Read a file written by `save` (TOML or JSON, by extension)."""
+        """Read a file written by `save` (TOML or JSON, by extension).
+
+        Raises:
+            InvalidInput: the file is missing, unreadable, not TOML/JSON or holds invalid
+                parameters (the message names the field).
+        """
         path = Path(path)
+        if path.suffix not in (".toml", ".json"):
+            raise InvalidInput("params file", path.name, "a name ending in .toml or .json")
         try:
-            if path.suffix == ".toml":
-                data = tomllib.loads(path.read_text())
-            elif path.suffix == ".json":
-                data = json.loads(path.read_text())
-            else:
-                raise ValueError(f"params file must end in .toml or .json, got {path.name!r}")
+            text = path.read_text()
+            data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+        except OSError as exc:
+            raise InvalidInput("params file", str(path),
+                               f"a readable file ({exc.strerror or exc})") from None
         except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ValueError(f"{path}: not a valid params file: {exc}") from None
-        try:
-            return cls.from_dict(data)
-        except TypeError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+            raise InvalidInput("params file", str(path), f"valid TOML or JSON ({exc})") from None
+        return cls.from_dict(data)
 
 
 def _tuple_or_empty(value) -> tuple:
@@ -271,17 +262,16 @@ def _tuple_or_empty(value) -> tuple:
 def _sub(kind, name: str, value):
     if isinstance(value, kind):
         return value
+    allowed = sorted(f.name for f in fields(kind))
     if not isinstance(value, dict):
-        raise ValueError(f"params.{name} must be a table with {[f.name for f in fields(kind)]}")
-    allowed = {f.name for f in fields(kind)}
-    if set(value) != allowed:
-        raise ValueError(
-            f"params.{name} needs exactly the fields {sorted(allowed)}; got {sorted(value)}"
-        )
+        raise InvalidType(f"params.{name}", value, f"a table with the fields {allowed}")
+    if set(value) != set(allowed):
+        raise InvalidInput(f"params.{name}", sorted(value), f"exactly the fields {allowed}")
     try:
         return kind(**value)
-    except ValueError as exc:
-        raise ValueError(f"params.{name}: {exc}") from None
+    except InvalidInput as exc:  # "link.mass" becomes "params.active.mass"
+        field_name = exc.name.rsplit(".", 1)[-1]
+        raise InvalidInput(f"params.{name}.{field_name}", exc.value, exc.expected) from None
 
 
 PROFILES = ("paper", "prototype")
@@ -299,4 +289,4 @@ def profile(name: str) -> RobotParams:
         return RobotParams()
     if name == "prototype":
         return RobotParams().scaled(0.7, name="prototype")
-    raise ValueError(f"unknown profile {name!r}; allowed: {', '.join(PROFILES)}")
+    raise InvalidInput("profile", name, f"one of {', '.join(PROFILES)}")

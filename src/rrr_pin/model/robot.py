@@ -7,13 +7,10 @@ nominal pose). An already assembled pose costs no Newton iteration.
 
 from __future__ import annotations
 
-from functools import partial
-from types import SimpleNamespace
-
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidInput, RrrPinError, SingularConfiguration, as_vector
+from ..errors import InvalidInput, InvalidType, RrrPinError, SingularConfiguration, as_vector
 from . import kinematics
 from .closure import ClosureSystem
 from .dynamics import ReducedDynamics
@@ -36,7 +33,7 @@ class Robot:
     def __init__(self, params: RobotParams | None = None):
         self.params = RobotParams() if params is None else params
         if not isinstance(self.params, RobotParams):
-            raise TypeError(f"Robot needs RobotParams, got {type(self.params).__name__}")
+            raise InvalidType("params", params, "a RobotParams (or None for the paper's)")
         self.urdf = urdf_string(self.params)
         self.model = pin.buildModelFromXML(self.urdf)
         self.model.gravity.linear = np.array(self.params.gravity)
@@ -62,7 +59,11 @@ class Robot:
 
     @classmethod
     def from_profile(cls, name: str) -> Robot:
-        """Return the robot of a named profile ("paper" or "prototype")."""
+        """Return the robot of a named profile ("paper" or "prototype").
+
+        Raises:
+            InvalidInput: an unknown profile name (the message lists the known ones).
+        """
         return cls(profile(name))
 
     def __repr__(self) -> str:
@@ -79,24 +80,24 @@ class Robot:
         `reference=True` runs the readable numpy Newton (`kinematics.forward_kinematics`)
         instead of the compiled one (`rrr_pin.fast.kernels`); they agree to machine precision.
         """
-        if not reference:
-            return self._fast_path().forward_kinematics(q_active, guess)
+        fast = None if reference else self.fast_path
+        if fast is not None:
+            return fast.forward_kinematics(q_active, guess)
         return kinematics.forward_kinematics(self.params, q_active, guess)
 
-    def _fast_path(self):
+    @property
+    def fast_path(self):
+        """The compiled fast path (`rrr_pin.fast.terms.FastTerms`: `terms`,
+        `forward_kinematics`, `control_law`, `work`), built on first use; None when numba is
+        missing or the model does not fit the kernels (another joint order)."""
         if self._fast is None:
             try:
                 from ..fast.terms import FastTerms
 
                 self._fast = FastTerms(self)
             except (ImportError, RrrPinError):
-                # numba missing, or a model the kernels do not fit (another joint order):
-                # keep the reference path
-                self._fast = SimpleNamespace(
-                    terms=partial(self.terms, reference=True),
-                    forward_kinematics=partial(self.forward_kinematics, reference=True),
-                )
-        return self._fast
+                self._fast = False
+        return self._fast or None
 
     def configuration(self, q_active, pose=None, reference=False) -> np.ndarray:
         """Return the assembled Pinocchio configuration q (9,) [rad, m] for `q_active` [rad].
@@ -191,9 +192,10 @@ class Robot:
         Raises:
             SingularConfiguration: at or near a parallel singularity.
         """
-        if not reference:
+        fast = None if reference else self.fast_path
+        if fast is not None:
             # the fast path raises InvalidInput itself when h_hat overflows (huge rates)
-            return self._fast_path().terms(q_active, dq_active, pose)
+            return fast.terms(q_active, dq_active, pose)
         q, dq_active = self._state(q_active, dq_active, pose, reference=True)
         M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
         return M_hat, h_hat, self.pose_of(q)
@@ -243,7 +245,22 @@ class Robot:
     def kinetic_energy(self, q_active, dq_active, pose=None) -> float:
         """Return the kinetic energy 1/2 dq^T M_hat dq [J]."""
         dq_active = as_vector("dq_active", dq_active, 3)
-        energy = 0.5 * float(dq_active @ self.mass_matrix(q_active, pose) @ dq_active)
+        M_hat = self.mass_matrix(q_active, pose)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
+            energy = 0.5 * float(dq_active @ M_hat @ dq_active)
         if not np.isfinite(energy):
             raise InvalidInput("dq_active", dq_active, "rates small enough for a finite energy")
         return energy
+
+
+def fast_terms_of(robot):
+    """Return `robot.fast_path` when the compiled kernels compute exactly what `robot.terms`
+    would: a `Robot` whose `terms` and `forward_kinematics` are not overridden, with a fast
+    path. None otherwise (a duck-typed model, or a subclass with its own dynamics), so that
+    fused laws and the compiled loop never bypass a user's model."""
+    if not isinstance(robot, Robot):
+        return None
+    cls = type(robot)
+    if cls.terms is not Robot.terms or cls.forward_kinematics is not Robot.forward_kinematics:
+        return None
+    return robot.fast_path

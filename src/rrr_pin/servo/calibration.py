@@ -14,14 +14,12 @@ is sent; nothing is clipped.
 
 from __future__ import annotations
 
-import math
-import numbers
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInput
+from ..errors import InvalidInput, as_scalar
 from .protocol import PULSE_RANGE_US, ServoRangeError
 
 DEFAULT_CALIBRATION = Path(__file__).parent / "data" / "servo_calibration.toml"
@@ -62,9 +60,7 @@ class ServoCalibration:
             raise InvalidInput(f"servo {self.limb} {name}", getattr(self, name), expected)
 
         for field in fields(self):
-            value = getattr(self, field.name)
-            if not _is_real(value) or not math.isfinite(value):
-                bad(field.name, "a finite number")
+            as_scalar(f"servo {self.limb} {field.name}", getattr(self, field.name))
         if self.limb not in (1, 2, 3):
             bad("limb", "1, 2 or 3")
         if self.direction not in (1, -1):
@@ -115,11 +111,14 @@ class Calibration:
         """Read a calibration TOML file (see data/servo_calibration.toml for the format)."""
         import tomllib
 
-        with open(path, "rb") as file:
-            try:
+        try:
+            with open(path, "rb") as file:
                 data = tomllib.load(file)
-            except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-                raise InvalidInput(str(path), "its text", f"a TOML file ({exc})") from None
+        except OSError as exc:
+            raise InvalidInput("calibration file", str(path),
+                               f"a readable file ({exc.strerror or exc})") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise InvalidInput("calibration file", str(path), f"a TOML file ({exc})") from None
         names = {field.name for field in fields(ServoCalibration)}
         tables = data.get("servo")
         if not (isinstance(tables, list) and all(isinstance(t, dict) for t in tables)):
@@ -180,18 +179,13 @@ class Calibration:
 
     def rates_us_per_s(self, speed_deg_s: float) -> tuple[int, int, int]:
         """Return the board's rate limit per servo [us/s] for a joint speed [deg/s]."""
-        if not (_is_real(speed_deg_s) and math.isfinite(speed_deg_s)
-                and 0 < speed_deg_s <= 2000):
-            raise InvalidInput("speed_deg_s", speed_deg_s, "a speed in (0, 2000] deg/s")
+        speed_deg_s = as_scalar("speed_deg_s", speed_deg_s, above=0.0, maximum=2000.0,
+                                unit="deg/s")
         rates = tuple(max(1, round(servo.us_per_deg * speed_deg_s)) for servo in self.servos)
         if max(rates) > 65535:
             raise InvalidInput("speed_deg_s", speed_deg_s,
                                "a speed whose rate stays below 65535 us/s on every servo")
         return rates
-
-
-def _is_real(value) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _float_array(value):

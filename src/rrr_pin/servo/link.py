@@ -21,7 +21,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
-from ..errors import InvalidInput
+from ..errors import InvalidInput, InvalidType, as_scalar
 from .protocol import (
     BAUD_RATE,
     SEQ_MODULUS,
@@ -80,9 +80,8 @@ class ServoLink:
     """
 
     def __init__(self, port, name: str = "port", timeout: float = 0.5):
-        if not timeout > 0:
-            raise ValueError(f"timeout must be a positive number of seconds, got {timeout!r}")
-        self.port, self.name, self.timeout = port, name, float(timeout)
+        timeout = as_scalar("timeout", timeout, above=0.0, unit="s")
+        self.port, self.name, self.timeout = port, name, timeout
         self.firmware = None
         self.last_ack: Reply | None = None
         self.notices: list[str] = []
@@ -277,7 +276,10 @@ class ServoLink:
 
 def _integers(name: str, values) -> tuple[int, ...]:
     """Return `values` as ints; refuse fractions rather than truncate them."""
-    values = tuple(values)
+    try:
+        values = tuple(values)
+    except TypeError:
+        raise InvalidType(name, values, "a sequence of whole numbers") from None
     if not all(isinstance(v, numbers.Integral) or (isinstance(v, numbers.Real)
                                                    and math.isfinite(v) and v == int(v))
                for v in values):

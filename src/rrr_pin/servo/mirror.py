@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInput
+from ..errors import InvalidInput, as_scalar
 from ..sim import trajectory as trajectories
 from .calibration import Calibration
 from .protocol import Reply, format_command
@@ -28,6 +28,57 @@ LOG_COLUMNS = (
 )
 """Columns of the mirroring log (CSV): commanded, acknowledged (echoed target) and the
 board's present rate-limited output, each as pulse [us] and joint angle [deg]."""
+
+WATCHDOG_MAX_MS = 60000
+"""The longest watchdog the firmware accepts [ms] (WATCHDOG_MAX_MS in firmware/rrr_servo)."""
+
+
+@dataclass(frozen=True)
+class MirrorOptions:
+    """How a mirroring run reaches the board, checked before any port is opened.
+
+    Attributes:
+        port: serial port of the board, e.g. "/dev/ttyACM0"; None only with `dry_run`.
+        dry_run: print the commands instead of sending them (no port).
+        watchdog_ms: the board holds the servos after this long without a command,
+            0 (never) .. `WATCHDOG_MAX_MS` [ms].
+        settle_s: pause at the start pose before streaming, finite >= 0 [s].
+        boot_wait_s: wait after opening the port (a UNO resets then), finite >= 0 [s].
+        timeout_s: reply timeout, finite > 0 [s].
+
+    Raises:
+        InvalidInput: naming the attribute, what was given and what is allowed.
+    """
+
+    port: str | None = None
+    dry_run: bool = False
+    watchdog_ms: int = 1000
+    settle_s: float = 1.0
+    boot_wait_s: float = 2.0
+    timeout_s: float = 0.5
+
+    def __post_init__(self):
+        if self.port is None and not self.dry_run:
+            raise InvalidInput("port", None, "a serial port such as /dev/ttyACM0 (or a dry run)")
+        if self.port is not None and not (isinstance(self.port, str) and self.port):
+            raise InvalidInput("port", self.port, "a serial port name such as /dev/ttyACM0")
+        checked = {
+            "watchdog_ms": _watchdog_ms(self.watchdog_ms),
+            "settle_s": _settle_s(self.settle_s),
+            "boot_wait_s": as_scalar("boot_wait_s", self.boot_wait_s, minimum=0.0, unit="s"),
+            "timeout_s": as_scalar("timeout_s", self.timeout_s, above=0.0, unit="s"),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+
+def _watchdog_ms(value) -> int:
+    return as_scalar("watchdog_ms", value, minimum=0, maximum=WATCHDOG_MAX_MS, integer=True,
+                     unit="ms")
+
+
+def _settle_s(value) -> float:
+    return as_scalar("settle_s", value, minimum=0.0, unit="s")
 
 
 @dataclass(frozen=True)
@@ -121,54 +172,30 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
             samples and the settle queries, numbered alike; see `DryRunLink`).
         realtime: keep the sample rate on the wall clock (default: unless a dry run with no
             viewer).
+        settle_s, watchdog_ms: as in `MirrorOptions`.
+
+    Raises:
+        InvalidInput: a bad `settle_s` or `watchdog_ms`, before anything is sent.
     """
+    settle_s, watchdog_ms = _settle_s(settle_s), _watchdog_ms(watchdog_ms)
     if realtime is None:
         realtime = link is not None or viewer is not None
     dry = link is None
     if dry:
         link = DryRunLink(echo)
         settle_s = settle_s if realtime else 0.0
-    count = len(plan.time)
-    sent_s = np.full(count, np.nan)
-    acked = np.full((count, 3), np.nan)
-    outputs = np.full((count, 3), np.nan)
     log_file = None if log_path is None else open(Path(log_path), "w", newline="")
     log = None if log_file is None else csv.writer(log_file)
     if log is not None:
         log.writerow(LOG_COLUMNS)
-    late, final = 0, None
     try:
         link.set_rate(plan.calibration.rates_us_per_s(plan.speed_deg_s))
         link.set_watchdog(watchdog_ms)
         _go_to_start(link, plan, settle_s)
-        period = 1.0 / plan.rate_hz
-        start = time.monotonic()
-        for k in range(count):
-            due = start + k * period
-            if realtime:
-                wait = due - time.monotonic()
-                if wait > 0:
-                    time.sleep(wait)
-                else:  # behind (a slow reply, a busy host): shift the schedule, no burst
-                    start -= wait
-                    late += wait < -period
-            pulses = tuple(int(p) for p in plan.pulses_us[k])
-            reply = link.send_pulses(pulses)
-            if not dry:
-                acked[k], outputs[k] = reply.values[:3], reply.values[3:6]
-                if echo is not None:
-                    echo(reply.describe())
-            sent_s[k] = time.monotonic() - start
-            if viewer is not None:
-                viewer.display(plan.q_active[k])
-            if log is not None:
-                log.writerow(_log_row(plan, k, sent_s[k], acked[k], outputs[k]))
-            if progress is not None:
-                progress((k + 1) / count)
+        sent_s, acked, outputs, late = _stream(link, plan, log, dry=dry, realtime=realtime,
+                                               viewer=viewer, progress=progress, echo=echo)
         final = link.wait_settled(timeout=2.0 + _travel_s(plan, outputs[-1],
                                                           plan.pulses_us[-1]))
-        if dry:
-            final = None
     except BaseException:
         if not dry:
             link.safe_stop()
@@ -176,7 +203,39 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
     finally:
         if log_file is not None:
             log_file.close()
-    return MirrorRecord(plan, sent_s, acked, outputs, final, late)
+    return MirrorRecord(plan, sent_s, acked, outputs, None if dry else final, late)
+
+
+def _stream(link, plan: MirrorPlan, log, *, dry: bool, realtime: bool, viewer, progress,
+            echo):
+    """Send every sample one period apart; return (sent_s, acked_us, outputs_us, late)."""
+    count = len(plan.time)
+    sent_s = np.full(count, np.nan)
+    acked = np.full((count, 3), np.nan)
+    outputs = np.full((count, 3), np.nan)
+    late, period = 0, 1.0 / plan.rate_hz
+    start = time.monotonic()
+    for k in range(count):
+        if realtime:
+            wait = start + k * period - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
+            else:  # behind (a slow reply, a busy host): shift the schedule, no burst
+                start -= wait
+                late += wait < -period
+        reply = link.send_pulses(tuple(int(p) for p in plan.pulses_us[k]))
+        if not dry:
+            acked[k], outputs[k] = reply.values[:3], reply.values[3:6]
+            if echo is not None:
+                echo(reply.describe())
+        sent_s[k] = time.monotonic() - start
+        if viewer is not None:
+            viewer.display(plan.q_active[k])
+        if log is not None:
+            log.writerow(_log_row(plan, k, sent_s[k], acked[k], outputs[k]))
+        if progress is not None:
+            progress((k + 1) / count)
+    return sent_s, acked, outputs, late
 
 
 def _go_to_start(link, plan: MirrorPlan, settle_s: float) -> None:

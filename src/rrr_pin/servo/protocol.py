@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import RrrPinError
+from ..errors import InvalidInput, InvalidType, RrrPinError, as_scalar
 
 BAUD_RATE = 115200
 """Serial speed of the board [bit/s]."""
@@ -144,27 +144,25 @@ class Notice:
 def format_command(command: str, seq: int, values=()) -> str:
     """Return the line for `command` with sequence number `seq` and integer `values`.
 
+    The longest line, "T 65535 65535 65535 65535", has 25 characters: always within
+    `LINE_MAX`.
+
     Raises:
-        ValueError: an unknown letter, a wrong number of values, a non-integer value, a
-            sequence number outside 0..65535, or a line longer than `LINE_MAX`.
+        InvalidInput: an unknown letter, a wrong number of values, or a value or sequence
+            number that is not an integer in 0..65535.
     """
     if not isinstance(command, str) or command not in COMMANDS:
-        raise ValueError(f"unknown command {command!r}; the protocol has {''.join(COMMANDS)}")
+        raise InvalidInput("command", command, f"one of the letters {''.join(COMMANDS)}")
     try:
         values = tuple(values)
     except TypeError:
-        raise ValueError(f"{command} values must be a sequence of ints, got {values!r}") from None
+        raise InvalidType(f"{command} values", values, "a sequence of integers") from None
     if len(values) != COMMANDS[command]:
-        raise ValueError(f"{command} takes {COMMANDS[command]} values, got {len(values)}")
-    if not _is_u16(seq):
-        raise ValueError(f"sequence number must be an int 0..{SEQ_MODULUS - 1}, got {seq!r}")
-    for value in values:
-        if not _is_u16(value):
-            raise ValueError(f"{command} values must be ints 0..65535, got {value!r}")
-    line = " ".join([command, str(seq), *map(str, values)])
-    if len(line) > LINE_MAX:
-        raise ValueError(f"line {line!r} is longer than the board's {LINE_MAX} characters")
-    return line
+        raise InvalidInput(f"{command} values", values, f"{COMMANDS[command]} values")
+    seq = as_scalar("sequence number", seq, minimum=0, maximum=SEQ_MODULUS - 1, integer=True)
+    values = [as_scalar(f"{command} value", value, minimum=0, maximum=65535, integer=True)
+              for value in values]
+    return " ".join([command, str(seq), *map(str, values)])
 
 
 def parse_line(line: str):
@@ -193,10 +191,6 @@ def parse_line(line: str):
         if not text.startswith(FIRMWARE_NAME + " "):
             raise ServoProtocolError(line, f"the firmware is not {FIRMWARE_NAME}")
     return Reply(seq, command, tuple(_int(line, field) for field in rest), text)
-
-
-def _is_u16(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value <= 65535
 
 
 def _int(line: str, field: str) -> int:

@@ -1,19 +1,19 @@
 """Closed-loop simulation: trajectories, disturbances, the simulator, results, metrics."""
 
-from .scenario import TRAJECTORIES, Scenario
-from .simulation import (
+from .disturbance import (
     DISTURBANCES,
     ConstantDisturbance,
     GaussianDisturbance,
-    SimulationError,
-    SimulationResult,
     SinusoidalDisturbance,
-    simulate,
 )
+from .result import SimulationError, SimulationResult
+from .scenario import TRAJECTORIES, Scenario
+from .simulation import CompiledLoopUnavailable, simulate
 from .trajectory import circle, line
 
 __all__ = [
     "DISTURBANCES",
+    "CompiledLoopUnavailable",
     "TRAJECTORIES",
     "ConstantDisturbance",
     "GaussianDisturbance",

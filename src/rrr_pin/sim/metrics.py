@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import wrap_angle
+from ..errors import as_scalar
+
 SETTLING_TIME = 1.0
 """Default start [s] of the 'after settling' window for the max-error metric."""
 CONVERGENCE_FRACTION = 0.05
@@ -30,6 +33,13 @@ def _nan_statistic(function, values, *args):
     return float(function(finite, *args)) if len(finite) else float("nan")
 
 
+def _convergence_time(time, e) -> float:
+    """When the largest joint error last exceeds CONVERGENCE_FRACTION of its peak [s]."""
+    worst = np.max(np.abs(e), axis=1)
+    above = np.nonzero(worst > CONVERGENCE_FRACTION * worst.max())[0]
+    return float(time[min(above[-1] + 1, len(time) - 1)]) if len(above) else 0.0
+
+
 def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") -> dict:
     """Return a flat dict of metrics (JSON-ready floats and lists; an undefined value,
     NaN, is None so that ``json.dumps(..., allow_nan=False)`` works).
@@ -44,19 +54,17 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
     Step times [us] are the median and 99th percentile of the timed steps (NaN entries of
     `step_time` are steps that were not timed).
     """
+    settling_time = as_scalar("settling_time", settling_time, minimum=0.0, unit="s")
     e = result.joint_error
     position_error = np.hypot(*(result.pose[:, :2] - result.pose_desired[:, :2]).T)
-    orientation_error = np.abs(
-        (result.pose[:, 2] - result.pose_desired[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+    orientation_error = np.abs(wrap_angle(result.pose[:, 2] - result.pose_desired[:, 2]))
     mean_abs_e = np.mean(np.abs(e), axis=0)
     mean_abs_q_d = np.mean(np.abs(result.q_d), axis=0)
     range_q_d = np.ptp(result.q_d, axis=0)
     settled = result.time >= settling_time
     if not np.any(settled):
         settled = np.ones_like(result.time, dtype=bool)
-    worst = np.max(np.abs(e), axis=1)
-    above = np.nonzero(worst > CONVERGENCE_FRACTION * worst.max())[0]
-    converged_at = result.time[min(above[-1] + 1, len(result.time) - 1)] if len(above) else 0.0
+    converged_at = _convergence_time(result.time, e)
     step_us = np.asarray(result.step_time, dtype=float) * 1e6
     info = result.info
     values = {

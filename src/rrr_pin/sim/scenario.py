@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field
 
 from ..control import CONTROLLERS
+from ..errors import InvalidInput, InvalidType, as_scalar
 from ..model.params import PROFILES, profile
 from ..model.robot import Robot
+from .disturbance import DISTURBANCES
 from .metrics import metrics
-from .simulation import DISTURBANCES, simulate
+from .simulation import simulate
 from .trajectory import circle, line
 
 TRAJECTORIES = {"circle": circle, "line": line}
@@ -52,30 +53,29 @@ class Scenario:
     def __post_init__(self):
         for key, allowed in (("controller", CONTROLLERS), ("profile", PROFILES),
                              ("trajectory", TRAJECTORIES), ("disturbance", DISTURBANCES)):
-            if getattr(self, key) not in allowed:
-                raise ValueError(f"scenario.{key} = {getattr(self, key)!r}; allowed: "
-                                 f"{', '.join(allowed)}")
-        for key in ("model_error", "initial_error", "control_rate"):
             value = getattr(self, key)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"scenario.{key} must be a finite number, got {value!r}")
-        if self.model_error <= -1:
-            raise ValueError(f"scenario.model_error must be > -1, got {self.model_error!r}")
-        if self.control_rate <= 0:
-            raise ValueError(f"scenario.control_rate must be > 0 Hz, got {self.control_rate!r}")
-        if self.duration is not None and not (
-                isinstance(self.duration, (int, float)) and 0 < self.duration < math.inf):
-            raise ValueError(f"scenario.duration must be None or > 0 s, got {self.duration!r}")
+            if not (isinstance(value, str) and value in allowed):
+                raise InvalidInput(f"scenario.{key}", value, f"one of {', '.join(allowed)}")
+        as_scalar("scenario.seed", self.seed, minimum=0, integer=True)
+        as_scalar("scenario.model_error", self.model_error, above=-1.0)
+        as_scalar("scenario.initial_error", self.initial_error, unit="rad")
+        as_scalar("scenario.control_rate", self.control_rate, above=0.0, unit="Hz")
+        as_scalar("scenario.substeps", self.substeps, minimum=1, integer=True)
+        if self.duration is not None:
+            as_scalar("scenario.duration", self.duration, above=0.0, unit="s")
+        if self.torque_limit is not None:
+            as_scalar("scenario.torque_limit", self.torque_limit, above=0.0, unit="N m")
         if not isinstance(self.gains, dict):
-            raise ValueError(f"scenario.gains must be a table of controller arguments, "
-                             f"got {self.gains!r}")
+            raise InvalidType("scenario.gains", self.gains, "a table of controller arguments")
 
     @property
     def label(self) -> str:
+        """The name, or a label made of the trajectory, disturbance and errors."""
         return self.name or (f"{self.trajectory}-{self.disturbance}"
                              f"-err{self.model_error:+g}-init{self.initial_error:g}")
 
     def to_dict(self) -> dict:
+        """Return the fields as a plain dict (TOML/JSON friendly)."""
         return asdict(self)
 
 
@@ -98,8 +98,9 @@ def build(scenario: Scenario, model_params=None):
         model_params.with_inertia_error(scenario.model_error))
     try:
         controller = CONTROLLERS[scenario.controller](model, **scenario.gains)
-    except TypeError as exc:
-        raise ValueError(f"scenario.gains for {scenario.controller!r}: {exc}") from None
+    except TypeError as exc:  # an argument the controller does not take
+        raise InvalidType(f"scenario.gains for {scenario.controller!r}", scenario.gains,
+                          f"arguments the controller takes ({exc})") from None
     return plant, controller, TRAJECTORIES[scenario.trajectory]()
 
 

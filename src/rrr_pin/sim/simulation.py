@@ -5,20 +5,23 @@ while the plant's reduced dynamics M_hat q'' + h_hat = tau + D(t) are integrated
 `substeps` equal steps. With ``zero_order_hold=False`` the control law is instead evaluated
 at every RK4 stage (a continuous-time controller), which is what the closed-form CTC error
 dynamics describe. Disturbances D(t) act at the actuated joints and are held per control step.
+
+Two loops compute this: the readable Python loop (`_python_loop`) for any controller, and the
+compiled one (`rrr_pin.fast.loop`) for our own laws with zero-order hold; they agree to
+rounding (tests/test_fast_loop.py). `simulate(..., compiled=None)` picks the compiled loop
+when it can serve.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import time as _time
-import zipfile
-from dataclasses import dataclass, field, fields
-from numbers import Integral, Real
-from pathlib import Path
+from dataclasses import dataclass
+from numbers import Integral
 
 import numpy as np
 
+from ..control.base import check_controller, law_overrides
+from ..conventions import wrap_angle
 from ..errors import (
     ForwardKinematicsError,
     InvalidInput,
@@ -26,212 +29,61 @@ from ..errors import (
     SingularConfiguration,
     as_vector,
 )
-from .trajectory import sample, time_grid
-
-
-class SimulationError(RrrPinError, RuntimeError):
-    """The simulation could not go on (state diverged, torque limit exceeded).
-
-    Attributes:
-        time: simulated time of the failure [s].
-        reason: short machine-readable reason ("diverged", "torque_limit").
-    """
-
-    def __init__(self, message: str, time: float, reason: str):
-        self.time = float(time)
-        self.reason = reason
-        super().__init__(f"{message} at t = {time:.4f} s")
-
-
-def _check_number(name, value, expected, zero=False):
-    """Raise InvalidInput unless `value` is a finite real > 0 (>= 0 with `zero`)."""
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value) \
-            or value < 0 or (value == 0 and not zero):
-        raise InvalidInput(name, value, expected)
-
-
-@dataclass(frozen=True)
-class GaussianDisturbance:
-    """White Gaussian torque noise, clipped to |D| <= limit, redrawn every control step.
-
-    Attributes:
-        std: standard deviation [N m]. limit: clip bound [N m] (paper: 1 N m).
-    """
-
-    std: float = 1.0 / 3.0
-    limit: float = 1.0
-    name = "gaussian"
-
-    def __post_init__(self):
-        _check_number("std", self.std, "a finite standard deviation >= 0 [N m]", zero=True)
-        _check_number("limit", self.limit, "a finite clip bound > 0 [N m]")
-
-    def sequence(self, times: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return np.clip(rng.normal(0.0, self.std, (len(times), 3)), -self.limit, self.limit)
-
-
-@dataclass(frozen=True)
-class ConstantDisturbance:
-    """A constant torque at each actuated joint [N m]."""
-
-    value: tuple[float, float, float] = (0.5, 0.5, 0.5)
-    name = "constant"
-
-    def __post_init__(self):
-        as_vector("value", self.value, 3)
-
-    def sequence(self, times, rng):
-        return np.tile(np.asarray(self.value, dtype=float), (len(times), 1))
-
-
-@dataclass(frozen=True)
-class SinusoidalDisturbance:
-    """amplitude sin(2 pi frequency t + phase) per joint: [N m], [Hz], [rad]."""
-
-    amplitude: tuple[float, float, float] = (0.5, 0.5, 0.5)
-    frequency: float = 1.0
-    phase: tuple[float, float, float] = (0.0, 2.0944, 4.1888)
-    name = "sinusoidal"
-
-    def __post_init__(self):
-        as_vector("amplitude", self.amplitude, 3)
-        _check_number("frequency", self.frequency, "a finite frequency >= 0 [Hz]", zero=True)
-        as_vector("phase", self.phase, 3)
-
-    def sequence(self, times, rng):
-        angle = 2 * math.pi * self.frequency * np.asarray(times)[:, None] + np.asarray(self.phase)
-        return np.asarray(self.amplitude) * np.sin(angle)
-
-
-DISTURBANCES = {"none": None, "gaussian": GaussianDisturbance(),
-                "constant": ConstantDisturbance(), "sinusoidal": SinusoidalDisturbance()}
-"""Disturbance models by their CLI name."""
-
-
-@dataclass(frozen=True)
-class SimulationResult:
-    """Sampled closed-loop run; arrays are (N,) or (N, 3), one row per control instant.
-
-    Attributes:
-        time [s]; q_a, dq_a: plant state [rad, rad/s]; q_d, dq_d: reference; pose,
-        pose_desired: actual and desired platform pose [m, m, rad]; tau: commanded torque
-        [N m]; disturbance [N m]; gains: name -> (N, 3); step_time: controller compute time
-        per step [s] (compute and update). With the compiled loop the steps are not timed
-        one by one: `controller.compute` is re-run and timed afterwards at up to
-        `TIMED_STEPS` recorded states, spread over the run, and step_time is NaN at the
-        other steps (use np.nanmedian); info: scenario description (controller, profile,
-        seed, rates, ...).
-    """
-
-    time: np.ndarray
-    q_a: np.ndarray
-    dq_a: np.ndarray
-    q_d: np.ndarray
-    dq_d: np.ndarray
-    pose: np.ndarray
-    pose_desired: np.ndarray
-    tau: np.ndarray
-    disturbance: np.ndarray
-    gains: dict = field(default_factory=dict)
-    step_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    info: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
-        for value in self.gains.values():
-            value.setflags(write=False)
-
-    @property
-    def joint_error(self) -> np.ndarray:
-        """e = q_d - q_a (N, 3) [rad]."""
-        return self.q_d - self.q_a
-
-    def save(self, path: str | Path) -> Path:
-        """Write to an .npz file (arrays plus JSON `info`) and return its path."""
-        path = Path(path)
-        arrays = {f.name: getattr(self, f.name) for f in fields(self)
-                  if isinstance(getattr(self, f.name), np.ndarray)}
-        arrays.update({f"gain_{k}": v for k, v in self.gains.items()})
-        np.savez_compressed(path, info=np.array(json.dumps(self.info)), **arrays)
-        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
-
-    @classmethod
-    def load(cls, path: str | Path) -> SimulationResult:
-        """Read a file written by `save`."""
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                gains = {k[5:]: data[k] for k in data.files if k.startswith("gain_")}
-                kwargs = {f.name: data[f.name] for f in fields(cls)
-                          if f.name not in ("gains", "info")}
-                info = json.loads(str(data["info"]))
-        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise InvalidInput("result file", str(path), f"an .npz written by "
-                               f"SimulationResult.save ({exc})") from None
-        return cls(gains=gains, info=info, **kwargs)
-
-
-def _rk4(f, q, dq, dt):
-    k1q, k1v = f(0.0, q, dq)
-    k2q, k2v = f(dt / 2, q + dt / 2 * k1q, dq + dt / 2 * k1v)
-    k3q, k3v = f(dt / 2, q + dt / 2 * k2q, dq + dt / 2 * k2v)
-    k4q, k4v = f(dt, q + dt * k3q, dq + dt * k3v)
-    return (q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
-            dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
-
+from ..fast.kernels import OK
+from ..fast.loop import closed_loop, loop_ready
+from ..model.robot import fast_terms_of
+from .result import SimulationError, SimulationResult
+from .trajectory import Reference, sample, time_grid
 
 TIMED_STEPS = 100
 """Recorded states at which `controller.compute` is re-timed after a compiled run."""
 
 
-def _time_compiled_steps(controller, out, ref):
-    """Return step_time (N,) [s]: `controller.compute` timed at up to TIMED_STEPS recorded
-    states of a compiled run (fresh writable inputs, warm start from the recorded pose),
-    NaN elsewhere; the controller's pose warm start is restored afterwards."""
-    n = len(ref.time)
-    step_time = np.full(n, np.nan)
-    saved_pose = np.array(controller._pose, dtype=float)
-    try:
-        for k in np.unique(np.linspace(0, n - 1, min(n, TIMED_STEPS)).astype(int)):
-            args = [np.array(a[k], dtype=float) for a in (out["q_a"], out["dq_a"], ref.q,
-                                                          ref.dq, ref.ddq)]
-            controller._pose = np.array(out["pose"][k], dtype=float)
-            started = _time.perf_counter()
-            controller.compute(*args)
-            step_time[k] = _time.perf_counter() - started
-    except RrrPinError:  # a state the compiled loop passed; leave the rest untimed
-        pass
-    finally:
-        controller._pose = saved_pose
-    return step_time
+class CompiledLoopUnavailable(RrrPinError, ValueError):
+    """`simulate(..., compiled=True)` for a run the compiled loop cannot serve; says why."""
 
 
-class _ModelFailure(Exception):
-    """Carries an error of the controller's own model out of the integration loop."""
+@dataclass
+class _Run:
+    """What both loops share: the control instants, reference, disturbance and start state."""
 
-    def __init__(self, error):
-        super().__init__(str(error))
-        self.error = error
+    ref: Reference
+    disturbance: np.ndarray  # (N, 3) [N m]
+    q0: np.ndarray
+    dq0: np.ndarray
+    pose0: np.ndarray
+    initial_error: np.ndarray  # q_a(0) - q_d(0) [rad]
+    dt_control: float  # [s]
+    substeps: int
+    torque_limit: float | None
 
 
-def _command(controller, q_, dq_, q_d, dq_d, ddq_d):
-    """controller.compute, with errors of the controller's model told apart from the plant's."""
-    try:
-        return controller.compute(q_, dq_, q_d, dq_d, ddq_d)
-    except (SingularConfiguration, ForwardKinematicsError) as exc:
-        raise _ModelFailure(exc) from exc
+def compiled_loop_unavailable(plant, controller, zero_order_hold=True) -> str | None:
+    """Return why the compiled loop cannot run `controller` on `plant`, or None if it can."""
+    if not zero_order_hold:
+        return "the compiled loop holds the torque over each control step (zero_order_hold)"
+    cls = type(controller)
+    if getattr(cls, "compiled_law", None) is None:
+        overrides = law_overrides(cls)
+        detail = (f"it overrides {', '.join(overrides)}" if overrides
+                  else "it is not one of rrr_pin.control's laws")
+        return f"{cls.__name__} has no compiled law: {detail}, so its own code must run"
+    for role, robot in (("plant", plant), ("controller's model", controller.model)):
+        if not loop_ready(robot, fast_terms_of(robot)):
+            return (f"the {role} is not a plain Robot with a compiled fast path (a subclass "
+                    "with its own dynamics, or numba missing)")
+    return None
 
 
 def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.0,
              substeps=1, disturbance=None, seed=0, initial_error=0.0, zero_order_hold=True,
-             torque_limit=None, progress=None) -> SimulationResult:
+             torque_limit=None, compiled=None, progress=None) -> SimulationResult:
     """Run `controller` on `plant` along `trajectory` and return the sampled result.
 
     Args:
         plant: the `Robot` that moves (its parameters may differ from the controller's).
-        controller: a `rrr_pin.control.Controller`; it is reset first.
+        controller: a `rrr_pin.control.Controller`, or any object with the members of
+            `rrr_pin.control.ControllerProtocol`; it is reset first.
         trajectory: a pose-space trajectory (`rrr_pin.sim.trajectory`).
         duration: simulated time [s]; default the trajectory's duration.
         control_rate: controller rate [Hz] (default 1 kHz).
@@ -241,15 +93,62 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         initial_error: q_a(0) - q_d(0) [rad], scalar or (3,).
         zero_order_hold: False evaluates the control law at every RK4 stage.
         torque_limit: if set, |tau| above it [N m] stops the run with `SimulationError`.
+        compiled: None runs the compiled loop when it can serve (our own laws, zero-order
+            hold, plain Robots), True requires it (`CompiledLoopUnavailable` says why not),
+            False runs the Python loop.
         progress: optional callable(fraction) called about 20 times.
 
     Raises:
+        NotAController: `controller` lacks a member of the protocol (the message names it).
         SingularConfiguration: the plant, or the controller's model, reached a singularity
             (the message says which, and the time).
         SimulationError: the state diverged, the plant or the model lost its assembly, or
             the torque limit was exceeded.
         UnreachablePose: the trajectory leaves the plant's workspace.
     """
+    check_controller(controller)
+    if compiled not in (None, True, False):
+        raise InvalidInput("compiled", compiled, "None (choose), True or False")
+    reason = compiled_loop_unavailable(plant, controller, zero_order_hold) if compiled \
+        is not False else "compiled=False"
+    if compiled and reason is not None:
+        raise CompiledLoopUnavailable(f"compiled=True, but {reason}")
+    run = _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
+                   initial_error, torque_limit)
+    controller.reset(run.pose0)
+    logs = _compiled_loop(plant, controller, run) if reason is None else None
+    ran_compiled = logs is not None
+    if ran_compiled:
+        logs["step_time"] = _time_compiled_steps(controller, logs, run.ref)
+    else:
+        logs = _python_loop(plant, controller, run, zero_order_hold, trajectory, progress)
+    if progress is not None:
+        progress(1.0)
+    model = getattr(controller, "model", None)
+    info = {
+        "controller": controller.name,
+        "profile": plant.params.name,
+        "model_profile": None if model is None else model.params.name,
+        "trajectory": type(trajectory).__name__.lower(),
+        "disturbance": "none" if disturbance is None else disturbance.name,
+        "seed": int(seed),
+        "control_rate_hz": float(control_rate),
+        "substeps": substeps,
+        "zero_order_hold": bool(zero_order_hold),
+        "compiled_loop": ran_compiled,
+        "initial_error_rad": run.initial_error.tolist(),
+    }
+    ref = run.ref
+    return SimulationResult(
+        time=ref.time, q_a=logs["q_a"], dq_a=logs["dq_a"], q_d=ref.q, dq_d=ref.dq,
+        pose=logs["pose"], pose_desired=ref.pose, tau=logs["tau"], disturbance=run.disturbance,
+        gains=logs["gains"], step_time=logs["step_time"], info=info,
+    )
+
+
+def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
+             initial_error, torque_limit) -> _Run:
+    """Validate the run's settings and build what both loops share."""
     duration = trajectory.duration if duration is None else duration
     times = time_grid(duration, control_rate)
     if not (isinstance(substeps, int) and substeps >= 1):
@@ -268,109 +167,155 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         raise InvalidInput("disturbance", d_seq, f"a model whose sequence gives finite "
                            f"torques of shape ({len(times)}, 3) [N m], one row per control "
                            f"instant, not {d_seq.shape}")
-    dt_control = 1.0 / control_rate
-    dt = dt_control / substeps
+    q0 = ref.q[0] + initial
+    pose0 = plant.forward_kinematics(q0, guess=ref.pose[0])
+    return _Run(ref, d_seq, q0, ref.dq[0].copy(), pose0, initial, 1.0 / control_rate, substeps,
+                torque_limit)
 
-    q, dq = ref.q[0] + initial, ref.dq[0].copy()
-    pose = plant.forward_kinematics(q, guess=ref.pose[0])
-    controller.reset(pose)
-    n = len(times)
+
+def _compiled_loop(plant, controller, run: _Run) -> dict | None:
+    """The compiled loop's logs, or None when it stopped early (the Python loop then runs
+    and raises the error with its time). Leaves the controller as the Python loop does."""
+    law_vector = controller.law_vector_for(run.dt_control)
+    state = np.concatenate([run.q0, run.dq0, run.pose0, controller.pose])
+    model = controller.model
+    status, logs, model_pose = closed_loop(
+        plant, fast_terms_of(plant), model, fast_terms_of(model), controller.compiled_law,
+        law_vector, run.ref, state, run.disturbance, run.dt_control / run.substeps,
+        run.substeps, run.torque_limit)
+    if status != OK:
+        return None
+    controller.adopt_compiled_state(law_vector, model_pose)
+    out = dict(zip(("q_a", "dq_a", "tau", "pose"), logs[:4], strict=True))
+    out["gains"] = {"kp": logs[4], "kv": logs[5]}
+    return out
+
+
+def _time_compiled_steps(controller, logs, ref):
+    """Return step_time (N,) [s]: `controller.compute` timed at up to TIMED_STEPS recorded
+    states of a compiled run (fresh writable inputs, warm start from the recorded pose),
+    NaN elsewhere; the controller's pose warm start is restored afterwards."""
+    n = len(ref.time)
+    step_time = np.full(n, np.nan)
+    saved_pose = np.array(controller.pose, dtype=float)
+    try:
+        for k in np.unique(np.linspace(0, n - 1, min(n, TIMED_STEPS)).astype(int)):
+            args = [np.array(a[k], dtype=float) for a in (logs["q_a"], logs["dq_a"], ref.q,
+                                                          ref.dq, ref.ddq)]
+            controller.pose = np.array(logs["pose"][k], dtype=float)
+            started = _time.perf_counter()
+            controller.compute(*args)
+            step_time[k] = _time.perf_counter() - started
+    except RrrPinError:  # a state the compiled loop passed; leave the rest untimed
+        pass
+    finally:
+        controller.pose = saved_pose
+    return step_time
+
+
+def _rk4(f, q, dq, dt):
+    k1q, k1v = f(0.0, q, dq)
+    k2q, k2v = f(dt / 2, q + dt / 2 * k1q, dq + dt / 2 * k1v)
+    k3q, k3v = f(dt / 2, q + dt / 2 * k2q, dq + dt / 2 * k2v)
+    k4q, k4v = f(dt, q + dt * k3q, dq + dt * k3v)
+    return (q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
+            dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
+
+
+class _ModelFailure(Exception):
+    """Carries an error of the controller's own model out of the integration loop."""
+
+    def __init__(self, error):
+        super().__init__(str(error))
+        self.error = error
+
+
+def _command(controller, q_, dq_, q_d, dq_d, ddq_d):
+    """controller.compute, with errors of the controller's model told apart from the plant's."""
+    try:
+        return controller.compute(q_, dq_, q_d, dq_d, ddq_d)
+    except (SingularConfiguration, ForwardKinematicsError) as exc:
+        raise _ModelFailure(exc) from exc
+
+
+class _Plant:
+    """The plant's q'' = M_hat^-1 (tau - h_hat), its FK warm-started from its last pose."""
+
+    def __init__(self, robot, pose):
+        self.robot, self.pose = robot, pose
+
+    def accel(self, q, dq, tau):
+        M_hat, h_hat, self.pose = self.robot.terms(q, dq, self.pose)
+        return np.linalg.solve(M_hat, tau - h_hat)
+
+    def held(self, tau):
+        """The RK4 right-hand side with the torque `tau` [N m] held."""
+        return lambda _, q, dq: (dq, self.accel(q, dq, tau))
+
+    def continuous(self, controller, trajectory, t0, d, q_grid):
+        """The RK4 right-hand side with the law evaluated at every stage, from t0 [s]."""
+        def f(offset, q, dq):
+            r = sample(self.robot, trajectory, [t0 + offset])
+            # a single sample is wrapped to [-pi, pi): bring it to the branch of the
+            # (unwrapped) grid reference it lies next to
+            q_d = q_grid + wrap_angle(r.q[0] - q_grid)
+            return dq, self.accel(q, dq, _command(controller, q, dq, q_d, r.dq[0], r.ddq[0])
+                                  + d)
+        return f
+
+
+def _python_loop(plant, controller, run: _Run, zero_order_hold, trajectory, progress) -> dict:
+    """The readable loop: any controller, zero-order hold or continuous; raises on failure."""
+    ref, n = run.ref, len(run.ref.time)
     out = {k: np.zeros((n, 3)) for k in ("q_a", "dq_a", "pose", "tau")}
     gain_log = {k: np.zeros((n, 3)) for k in controller.gains}
     step_time = np.zeros(n)
-    plant_pose = [pose]
-
-    def accel(q_, dq_, tau_):
-        M_hat, h_hat, plant_pose[0] = plant.terms(q_, dq_, plant_pose[0])
-        return np.linalg.solve(M_hat, tau_ - h_hat)
-
-    def held(tau_total):
-        return lambda _, q_, dq_: (dq_, accel(q_, dq_, tau_total))
-
-    def continuous(t0, d, q_grid):
-        def f(offset, q_, dq_):
-            r = sample(plant, trajectory, [t0 + offset])
-            # a single sample is wrapped to [-pi, pi): bring it to the branch of the
-            # (unwrapped) grid reference it lies next to
-            q_d = q_grid + (r.q[0] - q_grid + math.pi) % (2 * math.pi) - math.pi
-            return dq_, accel(q_, dq_, _command(controller, q_, dq_, q_d, r.dq[0], r.ddq[0])
-                              + d)
-        return f
-
+    body = _Plant(plant, run.pose0)
+    dt = run.dt_control / run.substeps
     report_every = max(1, n // 20)
-    t = 0.0
-    # Fast path (issue 6, rrr_pin.fast.loop): this whole loop compiled, for a plain
-    # ComputedTorque, HybridSlidingMode or NeuralGainTuning with zero-order hold; it equals
-    # the loop below to rounding. None when it does not apply or stops early: the loop below
-    # then runs (and raises) as before.
-    compiled = None
-    if zero_order_hold:
-        try:
-            from ..fast.loop import simulate_compiled
-        except ImportError:  # numba missing
-            pass
-        else:
-            compiled = simulate_compiled(plant, controller, ref, q, dq, pose, d_seq, dt,
-                                         substeps, torque_limit, dt_control)
-    if compiled is not None:
-        out, gain_log = compiled
-        step_time = _time_compiled_steps(controller, out, ref)
+    q, dq, t = run.q0.copy(), run.dq0.copy(), 0.0
     try:
-        for k in range(n if compiled is None else 0):
-            t = times[k]
+        for k in range(n):
+            t = ref.time[k]
             started = _time.perf_counter()
             tau = _command(controller, q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
             gains = controller.gains  # the gains tau was computed with
-            controller.update(q, dq, ref.q[k], ref.dq[k], dt_control)
+            controller.update(q, dq, ref.q[k], ref.dq[k], run.dt_control)
             step_time[k] = _time.perf_counter() - started
             out["q_a"][k], out["dq_a"][k], out["tau"][k] = q, dq, tau
-            plant_pose[0] = plant.forward_kinematics(q, guess=plant_pose[0])
-            out["pose"][k] = plant_pose[0]
+            body.pose = plant.forward_kinematics(q, guess=body.pose)
+            out["pose"][k] = body.pose
             for name, value in gains.items():
                 gain_log[name][k] = value
-            if torque_limit is not None and np.max(np.abs(tau)) > torque_limit:
+            if run.torque_limit is not None and np.max(np.abs(tau)) > run.torque_limit:
                 raise SimulationError(f"torque {np.round(tau, 3)} N m exceeds the limit "
-                                      f"{torque_limit:g} N m", t, "torque_limit")
+                                      f"{run.torque_limit:g} N m", t, "torque_limit")
             if progress is not None and k % report_every == 0 and k < n - 1:
                 progress(k / (n - 1))
             if k == n - 1:
                 break
-            d = d_seq[k]
-            for j in range(substeps):
-                f = held(tau + d) if zero_order_hold else continuous(t + j * dt, d, ref.q[k])
+            d = run.disturbance[k]
+            for j in range(run.substeps):
+                f = (body.held(tau + d) if zero_order_hold
+                     else body.continuous(controller, trajectory, t + j * dt, d, ref.q[k]))
                 q, dq = _rk4(f, q, dq, dt)
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 raise SimulationError("the state diverged (non-finite)", t, "diverged")
     except _ModelFailure as failure:
-        exc = failure.error
-        if isinstance(exc, SingularConfiguration):
-            raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
-                                        f" in the controller's model at t = {t:.4f} s"
-                                        ) from exc
-        raise SimulationError(f"the controller's model lost its assembly ({exc})", t,
-                              "diverged") from exc
+        _raise_model_failure(failure.error, q, t)
     except (SingularConfiguration, ForwardKinematicsError) as exc:
         if isinstance(exc, SingularConfiguration):
             raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
                                         f" in the plant at t = {t:.4f} s") from exc
         raise SimulationError(f"the plant lost its assembly ({exc})", t, "diverged") from exc
-    if progress is not None:
-        progress(1.0)
-    info = {
-        "controller": controller.name,
-        "profile": plant.params.name,
-        "model_profile": controller.model.params.name,
-        "trajectory": type(trajectory).__name__.lower(),
-        "disturbance": "none" if disturbance is None else disturbance.name,
-        "seed": int(seed),
-        "control_rate_hz": float(control_rate),
-        "substeps": substeps,
-        "zero_order_hold": bool(zero_order_hold),
-        "compiled_loop": compiled is not None,
-        "initial_error_rad": initial.tolist(),
-    }
-    return SimulationResult(
-        time=times, q_a=out["q_a"], dq_a=out["dq_a"], q_d=ref.q, dq_d=ref.dq, pose=out["pose"],
-        pose_desired=ref.pose, tau=out["tau"], disturbance=d_seq, gains=gain_log,
-        step_time=step_time, info=info,
-    )
+    out["gains"], out["step_time"] = gain_log, step_time
+    return out
+
+
+def _raise_model_failure(exc, q, t):
+    """Re-raise an error of the controller's model with the time it happened at."""
+    if isinstance(exc, SingularConfiguration):
+        raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
+                                    f" in the controller's model at t = {t:.4f} s") from exc
+    raise SimulationError(f"the controller's model lost its assembly ({exc})", t,
+                          "diverged") from exc

@@ -15,33 +15,22 @@ rotation by +90 deg,
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from numbers import Real
 
 import numpy as np
 
-from ..errors import InvalidInput, SingularConfiguration, UnreachablePose
+from ..conventions import SINGULARITY_THRESHOLD
+from ..errors import (
+    InvalidInput,
+    InvalidType,
+    SingularConfiguration,
+    UnreachablePose,
+    as_scalar,
+    as_vector,
+)
 from ..model import kinematics
 from ..model.params import RobotParams
-
-
-def _check_real(name, value, expected, positive=False, nonnegative=False):
-    """Raise InvalidInput unless `value` is a finite real (> 0 / >= 0 when asked)."""
-    if (isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value)
-            or (positive and value <= 0) or (nonnegative and value < 0)):
-        raise InvalidInput(name, value, expected)
-
-
-def _check_point(name, value, size):
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        array = None
-    if array is None or array.shape != (size,) or not np.all(np.isfinite(array)):
-        raise InvalidInput(name, value, f"{size} finite numbers")
-
 
 LINE_DURATION = 2.0
 """Default duration of the prototype's line [s]: with the quintic time law the fastest joint
@@ -64,11 +53,11 @@ class Circle:
     duration: float = 6.3
 
     def __post_init__(self):
-        _check_point("center", self.center, 2)
-        _check_real("radius", self.radius, "a finite radius >= 0 [m]", nonnegative=True)
-        _check_real("angular_rate", self.angular_rate, "a finite rate [rad/s]")
-        _check_real("phi", self.phi, "a finite orientation [rad]")
-        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+        as_vector("center", self.center, 2)
+        as_scalar("radius", self.radius, minimum=0.0, unit="m")
+        as_scalar("angular_rate", self.angular_rate, unit="rad/s")
+        as_scalar("phi", self.phi, unit="rad")
+        as_scalar("duration", self.duration, above=0.0, unit="s")
 
     def __call__(self, t):
         w, r = self.angular_rate, self.radius
@@ -100,9 +89,9 @@ class Line:
     duration: float = LINE_DURATION
 
     def __post_init__(self):
-        _check_point("start", self.start, 3)
-        _check_point("end", self.end, 3)
-        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
+        as_vector("start", self.start, 3)
+        as_vector("end", self.end, 3)
+        as_scalar("duration", self.duration, above=0.0, unit="s")
 
     def __call__(self, t):
         s, ds, dds = _quintic(np.asarray(t, dtype=float) / self.duration)
@@ -163,8 +152,8 @@ class FunctionPath:
     def __post_init__(self):
         if not callable(self.pose):
             raise InvalidInput("pose", self.pose, "a function t -> (x, y, phi)")
-        _check_real("duration", self.duration, "a finite duration > 0 [s]", positive=True)
-        _check_real("h", self.h, "a finite difference step > 0 [s]", positive=True)
+        as_scalar("duration", self.duration, above=0.0, unit="s")
+        as_scalar("h", self.h, above=0.0, unit="s")
 
     def __call__(self, t):
         times = np.atleast_1d(np.asarray(t, dtype=float))
@@ -252,9 +241,9 @@ def joint_reference(params: RobotParams, X, dX, ddX):
     denominator = l1 * np.einsum("nij,nij->ni", L, Eu)
     sin_beta = denominator / (l1 * params.distal.length)
     worst = np.unravel_index(np.argmin(np.abs(sin_beta)), sin_beta.shape)
-    if abs(sin_beta[worst]) < kinematics.SINGULARITY_THRESHOLD:
+    if abs(sin_beta[worst]) < SINGULARITY_THRESHOLD:
         raise SingularConfiguration("serial", abs(sin_beta[worst]),
-                                    kinematics.SINGULARITY_THRESHOLD, theta[worst[0]],
+                                    SINGULARITY_THRESHOLD, theta[worst[0]],
                                     f" (limb {worst[1] + 1} stretched or folded at pose "
                                     f"{np.round(X[worst[0]], 6)})")
     dP, phi_dot = dX[:, None, :2], dX[:, 2, None, None]
@@ -274,12 +263,23 @@ def sample(robot_or_params, trajectory, times) -> Reference:
     `times` should be in increasing order: q is unwrapped along them (`joint_reference`).
 
     Raises:
-        InvalidInput: the trajectory gave non-finite or misshapen poses or derivatives.
+        InvalidType: not a Robot or RobotParams, or a trajectory that is not callable.
+        InvalidInput: times that are not finite numbers, or a trajectory that gave
+            non-finite or misshapen poses or derivatives.
         UnreachablePose: names the limb and the first time at which the path leaves the
             workspace.
     """
     params = getattr(robot_or_params, "params", robot_or_params)
-    times = np.atleast_1d(np.asarray(times, dtype=float))
+    if not isinstance(params, RobotParams):
+        raise InvalidType("robot_or_params", robot_or_params, "a Robot or RobotParams")
+    if not callable(trajectory):
+        raise InvalidType("trajectory", trajectory, "a callable t -> (X, dX, ddX)")
+    try:
+        times = np.atleast_1d(np.array(times, dtype=float))
+    except (TypeError, ValueError):
+        raise InvalidInput("times", times, "finite times [s]") from None
+    if times.ndim != 1 or not np.all(np.isfinite(times)):
+        raise InvalidInput("times", times, "a 1-D array of finite times [s]")
     X, dX, ddX = trajectory(times)
     try:
         q, dq, ddq = joint_reference(params, X, dX, ddX)
@@ -300,10 +300,8 @@ typed in mHz, a duration in ms) would exhaust memory in `sample` instead of fail
 
 def time_grid(duration: float, rate: float) -> np.ndarray:
     """Return the control instants 0, 1/rate, ..., duration [s] (duration rounded to a step)."""
-    if not (isinstance(duration, Real) and math.isfinite(duration) and duration > 0):
-        raise InvalidInput("duration", duration, "a finite positive number of seconds")
-    if not (isinstance(rate, Real) and math.isfinite(rate) and rate > 0):
-        raise InvalidInput("rate", rate, "a finite positive rate [Hz]")
+    duration = as_scalar("duration", duration, above=0.0, unit="s")
+    rate = as_scalar("rate", rate, above=0.0, unit="Hz")
     if duration * rate > MAX_TIME_SAMPLES:
         raise InvalidInput("rate", rate, f"duration x rate at most {MAX_TIME_SAMPLES:.0e} "
                            f"instants; {duration:g} s at this rate gives {duration * rate:.3g}")

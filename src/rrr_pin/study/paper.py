@@ -81,7 +81,7 @@ def _worst(m: dict, key: str, default=None):
     return max(values) if values else default
 
 
-def _claims(table: dict) -> list[str]:
+def claims(table: dict) -> list[str]:
     """The paper's four claims checked against the metrics, with the numbers behind them;
     runs that failed are left out (claims 2 and 3 need all three controllers)."""
     failed = sorted(f"{name}/{c}" for name, rows in table.items() for c, m in rows.items()
@@ -162,7 +162,7 @@ def _report(table: dict, figures: dict, seconds: float) -> str:
                 f"{m['max_abs_torque_Nm']:.4g} | {m['rms_torque_Nm']:.4g} | "
                 f"{_number(m['step_time_median_us'], spec='.1f')} / "
                 f"{_number(m['step_time_p99_us'], spec='.1f')} |")
-    lines += ["", "## The paper's claims against these numbers", ""] + _claims(table)
+    lines += ["", "## The paper's claims against these numbers", ""] + claims(table)
     lines += ["", "## Figures", ""]
     for (scenario, quantity), path in figures.items():
         paper = PAPER_FIGURES.get((scenario, quantity))

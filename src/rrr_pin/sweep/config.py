@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RrrPinError
+from ..errors import InvalidInput, RrrPinError, as_scalar
 
 SCENARIO_FIELDS = ("profile", "trajectory", "disturbance", "model_error", "initial_error",
                    "duration", "control_rate", "substeps")
@@ -74,6 +74,14 @@ def _normalise(fields_: dict) -> dict:
 
 def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def scalar_field(field: str, value, **bounds):
+    """`as_scalar(field, value, **bounds)` with its error as a SweepConfigError on `field`."""
+    try:
+        return as_scalar(field, value, **bounds)
+    except InvalidInput as exc:
+        raise SweepConfigError(field, f"expected {exc.expected}, got {value!r}") from None
 
 
 def _key(scenario: dict, torque_limit) -> str:
@@ -141,7 +149,7 @@ def _check_scenario(field, fields_):
 
     try:
         return Scenario(**_normalise(fields_)).to_dict()
-    except ValueError as exc:
+    except InvalidInput as exc:
         raise SweepConfigError(field, str(exc)) from None
 
 
@@ -171,11 +179,8 @@ def _points(raw, design):
             yield {**base, **dict(zip(names, combo, strict=True))}
         return
     spec = _table("[random]", raw.get("random", {}), SCENARIO_FIELDS + ("samples", "seed"))
-    samples, seed = spec.get("samples"), spec.get("seed", 0)
-    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
-        raise SweepConfigError("[random].samples", f"expected an integer >= 1, got {samples!r}")
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise SweepConfigError("[random].seed", f"expected an integer >= 0, got {seed!r}")
+    samples = scalar_field("[random].samples", spec.get("samples"), minimum=1, integer=True)
+    seed = scalar_field("[random].seed", spec.get("seed", 0), minimum=0, integer=True)
     draws = {}
     names = sorted(set(spec) - {"samples", "seed"})
     for name in names:
@@ -271,18 +276,12 @@ def _plan(raw, sweep):
         raise SweepConfigError("[sweep].seeds", f"expected a count >= 1 or a list of distinct "
                                f"integers >= 0, got {seeds!r}")
     limit = sweep.get("torque_limit")
-    if limit is not None and not (_is_number(limit) and 0 < limit < math.inf):
-        raise SweepConfigError("[sweep].torque_limit", f"expected a torque > 0 [N m], "
-                               f"got {limit!r}")
-    limit = None if limit is None else float(limit)
-    for key, low in (("chunk", 1), ("flush_rows", 1)):
-        value = sweep.get(key, SWEEP_KEYS[key])
-        if not isinstance(value, int) or isinstance(value, bool) or value < low:
-            raise SweepConfigError(f"[sweep].{key}", f"expected an integer >= {low}, "
-                                   f"got {value!r}")
-    flush_s = sweep.get("flush_seconds", SWEEP_KEYS["flush_seconds"])
-    if not _is_number(flush_s) or not 0 < flush_s < math.inf:
-        raise SweepConfigError("[sweep].flush_seconds", f"expected seconds > 0, got {flush_s!r}")
+    if limit is not None:
+        limit = scalar_field("[sweep].torque_limit", limit, above=0.0, unit="N m")
+    for key in ("chunk", "flush_rows"):
+        scalar_field(f"[sweep].{key}", sweep.get(key, SWEEP_KEYS[key]), minimum=1, integer=True)
+    scalar_field("[sweep].flush_seconds", sweep.get("flush_seconds", SWEEP_KEYS["flush_seconds"]),
+                 above=0.0, unit="s")
     points = list(_points(raw, sweep.get("design", "grid")))
     profiles = {p.get("profile", "paper") for p in points}
     variants = _variants(raw, controllers, profiles)

@@ -122,7 +122,7 @@ def facet_note(table) -> str:
             f"({', '.join(_fmt(v) for v in shown)}); the table above has them all.")
 
 
-def _model_error_bins(data, rows):
+def model_error_bins(data, rows):
     """Return (x, bins of row indices) along model_error: its levels, or 6 quantile bins."""
     xs = sorted({data["model_error"][i] for i in rows})
     if len(xs) <= MAX_LEVELS:
@@ -150,38 +150,54 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
     data = table.to_pydict()
     n = table.num_rows
     label_of = [_label(data["controller"][i], data["variant"][i]) for i in range(n)]
-    labels = list(dict.fromkeys(label_of))
     facet, values, _ = _facets(table)
-    title = (lambda v: "all rollouts") if facet is None else (lambda v: f"{facet} = {v:g}"
-                                                              if isinstance(v, float)
-                                                              else f"{facet} = {v}")
-    in_facet = [[i for i in range(n) if facet is None or data[facet][i] == v] for v in values]
+    panels = [(_panel_title(facet, v), [i for i in range(n) if facet is None
+                                        or data[facet][i] == v]) for v in values]
     unit = "[rad]" if metric.endswith("_rad") else "[m]" if metric.endswith("_m") else ""
+    note = facet_note(table).split(";")[0]
+    figures = {"errors_box.png": _violins(plt, data, label_of, panels, metric, unit),
+               "error_vs_model_error.png": _trends(plt, data, label_of, panels, metric, unit)}
+    for name, fig in figures.items():
+        if note:
+            fig.suptitle(note, fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out_dir / name, dpi=110)
+        plt.close(fig)
+    return list(figures)
 
-    fig, axes = plt.subplots(1, len(values), figsize=(1 + (1.2 * len(labels) + 1) * len(values),
+
+def _panel_title(facet, value) -> str:
+    if facet is None:
+        return "all rollouts"
+    return f"{facet} = {value:g}" if isinstance(value, float) else f"{facet} = {value}"
+
+
+def _violins(plt, data, label_of, panels, metric, unit):
+    """One violin per controller (variant) and panel, over the successful rollouts."""
+    labels = list(dict.fromkeys(label_of))
+    fig, axes = plt.subplots(1, len(panels), figsize=(1 + (1.2 * len(labels) + 1) * len(panels),
                              4), squeeze=False, sharey=True)
-    for ax, rows, value in zip(axes[0], in_facet, values, strict=True):
+    for ax, (title, rows) in zip(axes[0], panels, strict=True):
         shown = [(lab, [data[metric][i] for i in rows if label_of[i] == lab and data["ok"][i]])
                  for lab in labels]
         shown = [(lab, s) for lab, s in shown if s]
         if shown:
             ax.violinplot([s for _, s in shown], showmedians=True)
             ax.set_xticks(range(1, len(shown) + 1), [lab for lab, _ in shown], rotation=20)
-        ax.set_title(title(value), fontsize=9)
+        ax.set_title(title, fontsize=9)
     axes[0, 0].set_ylabel(f"{metric} {unit} (successful rollouts)")
-    note = facet_note(table)
-    if note:
-        fig.suptitle(note.split(";")[0], fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out_dir / "errors_box.png", dpi=110)
-    plt.close(fig)
+    return fig
 
-    fig, axes = plt.subplots(2, len(values), figsize=(1 + 4 * len(values), 7), squeeze=False,
+
+def _trends(plt, data, label_of, panels, metric, unit):
+    """Mean error (95 % t interval) and success rate against model_error, per panel."""
+    labels = list(dict.fromkeys(label_of))
+    fig, axes = plt.subplots(2, len(panels), figsize=(1 + 4 * len(panels), 7), squeeze=False,
                              sharex=True)
-    for column, (rows, value) in enumerate(zip(in_facet, values, strict=True)):
+    for column, (title, rows) in enumerate(panels):
         ax_err, ax_ok = axes[0, column], axes[1, column]
         for k, lab in enumerate(labels):
-            xs, bins = _model_error_bins(data, [i for i in rows if label_of[i] == lab])
+            xs, bins = model_error_bins(data, [i for i in rows if label_of[i] == lab])
             span = float(np.ptp(xs)) if len(xs) > 1 else 1.0
             dodge = (k - (len(labels) - 1) / 2) * 0.01 * span  # keep equal rates visible
             stat = [t_interval([data[metric][i] for i in b if data["ok"][i]]) for b in bins]
@@ -189,19 +205,14 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
             err = np.nan_to_num(np.array([[s[0] - s[1], s[2] - s[0]] for s in stat]).T)
             ax_err.errorbar(xs, mean, yerr=err, marker="o", capsize=3, label=lab)
             ax_ok.plot(xs + dodge, [sum(data["ok"][i] for i in b) / len(b) if b else np.nan
-                            for b in bins], marker="o", label=lab)
-        ax_err.set_title(title(value), fontsize=9)
+                                    for b in bins], marker="o", label=lab)
+        ax_err.set_title(title, fontsize=9)
         ax_ok.set_ylim(-0.05, 1.05)
         ax_ok.set_xlabel("model error e (plant inertia = model x (1 + e))")
     axes[0, 0].set_ylabel(f"{metric} {unit}\nmean, 95 % t interval")
     axes[1, 0].set_ylabel("success rate\n(no singularity, torque limit, ...)")
     axes[0, 0].legend(fontsize=8)
-    if note:
-        fig.suptitle(note.split(";")[0], fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out_dir / "error_vs_model_error.png", dpi=110)
-    plt.close(fig)
-    return ["errors_box.png", "error_vs_model_error.png"]
+    return fig
 
 
 def write_report(out_dir: str | Path, title: str = "") -> Path:

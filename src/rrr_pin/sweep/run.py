@@ -31,7 +31,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..errors import RrrPinError
-from .config import SweepConfig, SweepConfigError
+from .config import SweepConfig, scalar_field
 
 METRIC_COLUMNS = ("rms_joint_error_rad", "max_joint_error_rad",
                   "max_joint_error_after_settling_rad", "rms_pose_error_m", "max_pose_error_m",
@@ -206,7 +206,10 @@ def _serial(chunks):
         yield run_chunk(chunk)
 
 
-def _distributed(client, chunks, in_flight: int):
+def run_distributed(client, chunks, in_flight: int):
+    """Yield the rows of each chunk run on the Dask `client`, with at most `in_flight` chunks
+    submitted at once; the chunks still in flight are cancelled when one raises or the caller
+    stops."""
     from distributed import as_completed
 
     chunks = iter(chunks)
@@ -252,8 +255,8 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     """
     if not isinstance(config, SweepConfig):
         config = SweepConfig.load(config)
-    if workers is not None and (not isinstance(workers, int) or workers < 0):
-        raise SweepConfigError("workers", f"expected an integer >= 0, got {workers!r}")
+    if workers is not None:
+        workers = scalar_field("workers", workers, minimum=0, integer=True)
     out_dir = Path(out_dir)
     started = time.perf_counter()
     done = _prepare(config, out_dir, resume)
@@ -266,19 +269,13 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     owned = []  # cluster and client this call started, closed at the end
     try:
         if todo and client is None and (scheduler is not None or workers != 0):
-            from distributed import Client, LocalCluster
-
-            if scheduler is None:
-                owned.append(LocalCluster(n_workers=workers or os.cpu_count() or 1,
-                                          threads_per_worker=1, processes=True,
-                                          dashboard_address=None))
-            client = Client(scheduler or owned[-1])
-            owned.insert(0, client)
+            owned = _start_client(scheduler, workers)
+            client = owned[0]
         if client is None:
             results = _serial(chunks)
         else:
             n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-            results = _distributed(client, chunks, in_flight=2 * n_workers)
+            results = run_distributed(client, chunks, in_flight=2 * n_workers)
         _consume(results, journal, len(config.plan), len(done), progress)
     finally:
         journal.flush()
@@ -288,6 +285,22 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     failed = table.num_rows - sum(table.column("ok").to_pylist())
     return SweepOutcome(out_dir, out_dir / RESULTS_FILE, table.num_rows, len(todo),
                         len(done), failed, time.perf_counter() - started)
+
+
+def _start_client(scheduler: str | None, workers: int | None) -> list:
+    """Return [client, cluster] of a LocalCluster started here (`workers` processes, default
+    one a core), or [client] of the scheduler at `scheduler`."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        return [Client(scheduler)]
+    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                           processes=True, dashboard_address=None)
+    try:
+        return [Client(cluster), cluster]
+    except BaseException:
+        cluster.close()
+        raise
 
 
 def _consume(results, journal: _Journal, total: int, done: int, progress: bool) -> None:

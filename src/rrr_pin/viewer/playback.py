@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidInput
+from ..npz import load_arrays, save_arrays
 
 
 @dataclass(frozen=True)
@@ -70,29 +70,21 @@ class Playback:
     @classmethod
     def load(cls, path: str | Path) -> Playback:
         """Read a motion from an ``.npz`` file with arrays time, q_a, pose [, pose_desired]
-        (the layout `SimulationResult.save` writes; other arrays in the file are ignored)."""
-        path = Path(path)
-        if not path.is_file():
-            raise InvalidInput("result", str(path), "an existing .npz file")
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                arrays = {name: npz[name] for name in npz.files}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise InvalidInput("result", str(path), f"a readable .npz file ({exc})") from None
-        missing = [name for name in ("time", "q_a", "pose") if name not in arrays]
-        if missing:
-            raise InvalidInput("result", str(path), f"arrays time, q_a, pose (missing {missing})")
+        (the layout `SimulationResult.save` writes; other arrays in the file are ignored).
+
+        Raises:
+            InvalidInput: the file is missing, damaged, lacks an array or holds bad values.
+        """
+        arrays = load_arrays(path, ("time", "q_a", "pose"))
         return cls(arrays["time"], arrays["q_a"], arrays["pose"], arrays.get("pose_desired"))
 
     def save(self, path: str | Path) -> Path:
-        """Write the motion to an ``.npz`` file readable by `load`; return its path."""
+        """Write the motion to an ``.npz`` file readable by `load` (atomically, under the name
+        given); return its path."""
         arrays = {"time": self.time, "q_a": self.q_a, "pose": self.pose}
         if self.pose_desired is not None:
             arrays["pose_desired"] = self.pose_desired
-        path = Path(path)
-        with open(path, "wb") as f:  # an open file keeps numpy from appending ".npz"
-            np.savez(f, **arrays)
-        return path
+        return save_arrays(path, arrays, compressed=False)
 
     @property
     def duration(self) -> float:

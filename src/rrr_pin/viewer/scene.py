@@ -78,8 +78,14 @@ def outline(points_xy, z: float, color: int):
     """Return a closed polyline through `points_xy` (N, 2) [m] at height z [m]."""
     import meshcat.geometry as mg
 
+    return _polyline(mg.LineLoop, points_xy, z, color)
+
+
+def _polyline(kind, points_xy, z: float, color: int):
+    import meshcat.geometry as mg
+
     points = np.column_stack((points_xy, np.full(len(points_xy), z))).T.astype(np.float32)
-    return mg.LineLoop(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
+    return kind(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
 
 
 def path_xy(name: str, poses) -> np.ndarray:
@@ -99,8 +105,7 @@ def trace(points_xy, z: float, color: int):
     """Return an open polyline through `points_xy` (N, 2) [m] at height z [m]."""
     import meshcat.geometry as mg
 
-    points = np.column_stack((points_xy, np.full(len(points_xy), z))).T.astype(np.float32)
-    return mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color))
+    return _polyline(mg.Line, points_xy, z, color)
 
 
 def pose_triad(params):

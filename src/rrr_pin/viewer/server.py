@@ -32,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from rrr_pin.errors import RrrPinError
+from rrr_pin.errors import InvalidType, RrrPinError, as_scalar
 
 LOOPBACK = "127.0.0.1"
 _WILDCARDS = ("", "0.0.0.0", "::")
@@ -82,10 +82,10 @@ class MeshcatServer:
         startup_timeout: float = 30.0,
     ):
         if not isinstance(host, str):
-            raise ViewerServerError(f"host: expected an address string, got {host!r}")
-        if port is not None and (not isinstance(port, int) or not 0 < port < 65536):
-            raise ViewerServerError(
-                f"port: expected an integer in [1, 65535] or None, got {port!r}")
+            raise InvalidType("host", host, "an address string")
+        if port is not None:
+            port = as_scalar("port", port, minimum=1, maximum=65535, integer=True)
+        startup_timeout = as_scalar("startup_timeout", startup_timeout, above=0.0, unit="s")
         self._temp_dir = None
         if log_path is None:
             self._temp_dir = tempfile.mkdtemp(prefix="rrr_pin_meshcat_")

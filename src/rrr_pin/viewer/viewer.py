@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidInput, as_vector
+from ..errors import InvalidType, as_scalar, as_vector
+from ..model.robot import Robot
 from ..model.urdf import LINK_THICKNESS
 from . import server as meshcat_server
 from .playback import Playback
@@ -61,6 +62,8 @@ class Viewer:
 
     def __init__(self, robot, *, host: str = LOOPBACK, port: int | None = None,
                  zmq_url: str | None = None, log_path: str | Path | None = None):
+        if not isinstance(robot, Robot):
+            raise InvalidType("robot", robot, "a rrr_pin.Robot")
         self.robot = robot
         self.server = None
         self._socket = None
@@ -154,13 +157,18 @@ class Viewer:
         visuals = [placement.homogeneous for placement in self.visual_data.oMg]
         return visuals, data.oMf[self._frame_platform].homogeneous
 
-    def _show(self, q: np.ndarray) -> None:
+    def _place(self, node, q: np.ndarray) -> None:
+        """Set the transforms of configuration q under `node`: the scene root (live) or an
+        animation frame of it (`record`)."""
         visuals, platform = self._placements(q)
+        for name, oMg in zip(self._names, visuals, strict=True):
+            node["visuals"][name].set_transform(oMg)
+        node["platform_triangle"].set_transform(platform)
+        node["pose"].set_transform(platform)
+
+    def _show(self, q: np.ndarray) -> None:
         with self._talking():
-            for name, oMg in zip(self._names, visuals, strict=True):
-                self.root["visuals"][name].set_transform(oMg)
-            self.root["platform_triangle"].set_transform(platform)
-            self.root["pose"].set_transform(platform)
+            self._place(self.root, q)
         self._pose = self.robot.pose_of(q)
 
     def play(self, result, speed: float = 1.0, *, loop: bool = False,
@@ -168,7 +176,7 @@ class Viewer:
         """Play a simulation result in real time and return the number of frames shown.
 
         Args:
-            result: a `rrr_pin.sim.simulation.SimulationResult` or any object with `time` (N,) [s],
+            result: a `rrr_pin.sim.SimulationResult` or any object with `time` (N,) [s],
                 `q_a` (N, 3) [rad], `pose` (N, 3) and optionally `pose_desired` (N, 3).
             speed: playback speed, 1.0 = real time [-].
             loop: start again at the end, until `duration` or Ctrl-C.
@@ -177,10 +185,7 @@ class Viewer:
             fps: frames sent per second of wall-clock time [1/s].
         """
         playback = Playback.from_result(result)
-        speed = _positive("speed", speed)
-        fps = _positive("fps", fps)
-        if duration is not None:
-            duration = _positive("duration", duration, allow_zero=True)
+        speed, fps, duration = play_options(speed, fps, duration)
         self.show_paths(playback.pose_desired, playback.pose)
 
         def configuration(index):  # only the samples shown: a 1 kHz result has thousands
@@ -211,22 +216,16 @@ class Viewer:
         import meshcat.animation
 
         playback = Playback.from_result(result)
-        speed = _positive("speed", speed)
-        fps = _positive("fps", fps)
-        if not isinstance(repetitions, int) or repetitions < 1:
-            raise InvalidInput("repetitions", repetitions, "an integer >= 1")
+        speed, fps, _ = play_options(speed, fps)
+        repetitions = as_scalar("repetitions", repetitions, minimum=1, integer=True)
         self.show_paths(playback.pose_desired, playback.pose)
         animation = meshcat.animation.Animation(default_framerate=fps)
         n_frames = int(np.floor((playback.time[-1] - playback.time[0]) * fps / speed)) + 1
         for frame in range(n_frames):
             index = playback.index_at(playback.time[0] + frame * speed / fps)
             q = self.robot.configuration(playback.q_a[index], playback.pose[index])
-            visuals, platform = self._placements(q)
             with animation.at_frame(self.root, frame) as at:
-                for name, oMg in zip(self._names, visuals, strict=True):
-                    at["visuals"][name].set_transform(oMg)
-                at["platform_triangle"].set_transform(platform)
-                at["pose"].set_transform(platform)
+                self._place(at, q)
         with self._talking():
             self._vis.set_animation(animation, play=play, repetitions=repetitions)
         return animation
@@ -248,6 +247,7 @@ class Viewer:
         """Return an IPython HTML object that shows the live viewer inline (last line of a cell)."""
         from IPython.display import HTML
 
+        height = as_scalar("height", height, minimum=1, unit="px")
         return HTML(
             f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
             f'<iframe src="{self.url}" style="width: 100%; height: 100%; border: none">'
@@ -291,8 +291,15 @@ class Viewer:
                 log_path) from None
 
 
-def _positive(name: str, value, allow_zero: bool = False) -> float:
-    number = as_vector(name, [value], 1)[0]
-    if number < 0 or (number == 0 and not allow_zero):
-        raise InvalidInput(name, value, "a number >= 0" if allow_zero else "a number > 0")
-    return float(number)
+def play_options(speed: float = 1.0, fps: float = DEFAULT_FPS, duration: float | None = None):
+    """Return (speed, fps, duration) of `Viewer.play` / `record` checked: speed > 0 [-],
+    fps > 0 [1/s], duration None or >= 0 [s].
+
+    Raises:
+        InvalidInput: a value out of its range (the message gives the range).
+    """
+    speed = as_scalar("speed", speed, above=0.0)
+    fps = as_scalar("fps", fps, above=0.0, unit="1/s")
+    if duration is not None:
+        duration = as_scalar("duration", duration, minimum=0.0, unit="s")
+    return speed, fps, duration

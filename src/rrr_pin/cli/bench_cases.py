@@ -1,0 +1,237 @@
+"""What `rrr-pin bench` times: the per-call cases, the circle studies, the start-up costs.
+
+`interleaved_samples` times every case once per round, so machine noise hits all of them
+alike; `rrr_pin.cli.bench` turns the samples into ratios to `BASELINE` and prints the table.
+"""
+
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import timeit
+from itertools import cycle
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.robot import Robot
+
+BASELINE = "pin.constraintDynamics"
+"""The case every per-call time is divided by: one constrained forward dynamics of the closed
+3-RRR in Pinocchio at the same state."""
+
+
+def interleaved_medians(cases: dict, rounds: int = 15, target_s: float = 0.01) -> dict:
+    """Return the median time per call [s] of each zero-argument callable in `cases`."""
+    samples = interleaved_samples(cases, rounds, target_s)
+    return {name: statistics.median(values) for name, values in samples.items()}
+
+
+def interleaved_samples(cases: dict, rounds: int = 15, target_s: float = 0.01) -> dict:
+    """Return `rounds` times per call [s] of each zero-argument callable in `cases`.
+
+    Each case is calibrated to about `target_s` [s] per timing, then all cases are timed once
+    per round, in the same order, so that sample r of every case saw the same machine load.
+    """
+    numbers = {}
+    for name, fn in cases.items():
+        fn()  # warm-up (JIT cache load, first-touch allocations)
+        n, elapsed = 1, 0.0
+        while True:
+            elapsed = timeit.timeit(fn, number=n)
+            if elapsed >= target_s / 4 or n >= 1 << 20:
+                break
+            n *= 4
+        numbers[name] = max(1, int(n * target_s / max(elapsed, 1e-9)))
+    samples = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, fn in cases.items():
+            samples[name].append(timeit.timeit(fn, number=numbers[name]) / numbers[name])
+    return samples
+
+
+def _circle_reference(robot, rate=1000.0):
+    from ..sim.trajectory import circle, sample, time_grid
+
+    traj = circle()
+    return traj, sample(robot, traj, time_grid(traj.duration, rate))
+
+
+def _stepper(step, rows):
+    """A zero-argument call of `step` (a controller's compute) on the next row (cycling)."""
+    states = cycle(rows)
+    return lambda: step(*next(states))
+
+
+def _pinocchio_cases(robot: Robot) -> dict:
+    """The baseline, the open tree's terms and `Robot`'s own terms and FK at one state."""
+    pose = robot.params.nominal_pose
+    q_active = robot.inverse_kinematics(pose)
+    dq_active = np.array([0.5, -0.3, 0.2])
+    q = robot.configuration(q_active, pose)
+    v = robot.velocity(q_active, dq_active, pose)
+    model, data = robot.model, robot.model.createData()
+    solve = robot.closures.constraint_dynamics()
+    tau = np.zeros(robot.model.nv)
+    off = pose + np.array([1e-6, -1e-6, 1e-6])  # a predictor's miss: Newton iterates
+    return {
+        BASELINE: lambda: solve(q, v, tau),
+        "pin.crba + pin.nonLinearEffects (9-joint tree)": lambda: (
+            pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, v)
+        ),
+        "Robot.terms(reference=True): numpy path": lambda: robot.terms(
+            q_active, dq_active, pose, reference=True
+        ),
+        "Robot.terms: fast, pose assembled": lambda: robot.terms(q_active, dq_active, pose),
+        "Robot.terms: fast, warm start 1e-6 off": lambda: robot.terms(q_active, dq_active, off),
+        "Robot.forward_kinematics: fast, 1e-6 off": lambda: robot.forward_kinematics(
+            q_active, off
+        ),
+    }
+
+
+def _controller_cases(robot: Robot) -> dict:
+    """One control step of each law of `CONTROLLERS` along the circle: as `compute` runs it
+    (FK, terms and the law in compiled kernels) and as the generic numpy law."""
+    from ..control import CONTROLLERS, ComputedTorque
+
+    _, ref = _circle_reference(robot)
+    rows = [
+        (ref.q[k].copy(), ref.dq[k].copy(), ref.q[k].copy(), ref.dq[k].copy(), ref.ddq[k].copy())
+        for k in range(len(ref.time))
+    ]
+
+    def fresh(kind):
+        controller = kind(model=robot)
+        controller.reset(ref.pose[0])
+        return controller
+
+    cases = {}
+    for kind in CONTROLLERS.values():
+        if kind is ComputedTorque:  # the goal row: the law every study runs
+            compute = "CTC step: ComputedTorque.compute along the circle"
+            generic = "CTC step, generic numpy law (Controller.generic_compute)"
+        else:
+            compute = f"{kind.__name__} step: compute (fused compiled law)"
+            generic = f"{kind.__name__} step, generic numpy law (fast terms)"
+        cases[compute] = _stepper(fresh(kind).compute, rows)
+        cases[generic] = _stepper(fresh(kind).generic_compute, rows)
+    return cases
+
+
+def _mujoco_cases(robot: Robot) -> dict:
+    """`mj_forward` on the MJCF export, or nothing when MuJoCo is not installed."""
+    try:
+        import mujoco
+    except ImportError:
+        return {}
+    from ..interop.mjcf import mjcf_string
+
+    mj_model = mujoco.MjModel.from_xml_string(mjcf_string(robot.params))
+    mj_data = mujoco.MjData(mj_model)
+    mujoco.mj_forward(mj_model, mj_data)
+    return {"MuJoCo mj_forward (MJCF of rrr_pin.interop.mjcf)": lambda: mujoco.mj_forward(
+        mj_model, mj_data)}
+
+
+def control_cases(robot: Robot) -> tuple[dict, dict]:
+    """Return (cases, goals): the per-call callables of the table and their targets."""
+    cases = {**_pinocchio_cases(robot), **_controller_cases(robot), **_mujoco_cases(robot)}
+    goals = {"Robot.terms: fast, warm start 1e-6 off": "<= 0.75x",
+             "CTC step: ComputedTorque.compute along the circle": "<= 1.0x"}
+    return cases, goals
+
+
+def rrr_pin_circle(robot, python_loop: bool = False, law: str = "ctc") -> float:
+    """Return the real-time factor of `simulate` on the circle with the controller `law` (a
+    key of `rrr_pin.control.CONTROLLERS`; median of 3 runs, 1 with `python_loop`, which
+    forces simulate's Python loop: `simulate(..., compiled=False)`)."""
+    from ..control import CONTROLLERS
+    from ..sim.simulation import simulate
+    from ..sim.trajectory import circle
+
+    controller = CONTROLLERS[law](model=robot)
+    compiled = False if python_loop else None
+    simulate(robot, controller, circle(), duration=0.05, compiled=compiled)  # warm-up
+    factors = []
+    for _ in range(1 if python_loop else 3):
+        start = timeit.default_timer()
+        result = simulate(robot, controller, circle(), compiled=compiled)
+        factors.append(float(result.time[-1]) / (timeit.default_timer() - start))
+    return statistics.median(factors)
+
+
+def mujoco_circle(robot) -> float:
+    """Return the real-time factor of the same CTC and reference with
+    `rrr_pin.interop.mujoco_plant.MujocoPlant` (RK4) as the plant."""
+    from ..control import ComputedTorque
+    from ..interop.mujoco_plant import MujocoPlant
+
+    _, ref = _circle_reference(robot)
+    plant = MujocoPlant(robot.params)
+    controller = ComputedTorque(model=robot)
+    dt = 1.0 / 1000.0
+    n = len(ref.time)
+    q_log, tau_log = np.zeros((n, 3)), np.zeros((n, 3))  # what simulate records too
+    start = timeit.default_timer()
+    plant.reset(ref.q[0], ref.dq[0], pose=ref.pose[0])
+    controller.reset(ref.pose[0])
+    state = plant.state
+    for k in range(n):
+        tau = controller.compute(state.q_active, state.dq_active, ref.q[k], ref.dq[k],
+                                 ref.ddq[k])
+        q_log[k], tau_log[k] = state.q_active, tau
+        if k < n - 1:
+            state = plant.step(tau, dt)
+    return float(ref.time[-1]) / (timeit.default_timer() - start)
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) every kernel of the fast path; return seconds.
+
+    CI runs this before the tests so that no test pays the first compilation (~5 s cold)."""
+    from ..control import CONTROLLERS, ComputedTorque
+    from ..sim.simulation import simulate
+    from ..sim.trajectory import circle
+
+    start = timeit.default_timer()
+    robot = Robot.from_profile("paper")
+    pose = robot.params.nominal_pose
+    q_active = robot.inverse_kinematics(pose)
+    robot.terms(q_active, np.ones(3), pose)
+    robot.forward_kinematics(q_active, pose)
+    simulate(robot, ComputedTorque(robot), circle(), duration=0.01)  # CTC law + compiled loop
+    for kind in CONTROLLERS.values():  # the fused laws
+        controller = kind(robot)
+        controller.reset(pose)
+        controller.compute(q_active, np.zeros(3), q_active, np.zeros(3), np.zeros(3))
+    return timeit.default_timer() - start
+
+
+def import_and_first_call() -> float:
+    """Seconds from a fresh interpreter's `import rrr_pin` to the first `Robot.terms` result
+    (run twice; the second, with a warm cache, is returned)."""
+    code = (
+        "import time; t = time.perf_counter(); import rrr_pin; "
+        "r = rrr_pin.Robot.from_profile('paper'); p = r.params.nominal_pose; "
+        "r.terms(r.inverse_kinematics(p), [0.1, 0.2, 0.3], p); "
+        "print(time.perf_counter() - t)"
+    )
+    seconds = []
+    for _ in range(2):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True)
+        seconds.append(float(out.stdout.strip().splitlines()[-1]))
+    return seconds[-1]
+
+
+def reproduce_seconds() -> float:
+    """Wall time [s] of `rrr-pin reproduce` in a fresh interpreter, into a temporary folder."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as out:
+        start = timeit.default_timer()
+        subprocess.run([sys.executable, "-m", "rrr_pin.cli", "reproduce", "--out", out],
+                       check=True, capture_output=True)
+        return timeit.default_timer() - start

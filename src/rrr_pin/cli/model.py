@@ -1,0 +1,99 @@
+"""`rrr-pin info`, `urdf`, `mjcf` and `check-urdf`: the model itself and its files."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from .common import add_profile_options, robot_from_args
+
+
+def _info(args) -> int:
+    robot = robot_from_args(args)
+    p = robot.params
+    pose = p.nominal_pose if args.pose is None else np.array(args.pose, dtype=float)
+    q_active = robot.inverse_kinematics(pose)
+    M_hat = robot.mass_matrix(q_active, pose)
+    measure = robot.singularity(q_active, pose)
+    np.set_printoptions(precision=6, suppress=False)
+    print(f"rrr_pin model '{p.name}': 3-RRR planar parallel manipulator")
+    print(f"  base side {p.base_side:g} m; active link {p.active.length:g} m, "
+          f"{p.active.mass:g} kg, Iz {p.active.inertia_z:.4g} kg m^2")
+    print(f"  distal link {p.distal.length:g} m, {p.distal.mass:g} kg, "
+          f"Iz {p.distal.inertia_z:.4g} kg m^2")
+    print(f"  platform circumradius {p.platform.circumradius:g} m, {p.platform.mass:g} kg, "
+          f"Iz {p.platform.inertia_z:.4g} kg m^2; working mode {p.working_mode}")
+    print(f"  Pinocchio tree: {robot.model.nq} joints "
+          f"({', '.join(robot.model.names[1:])}), 3 loop closures (6 equations)")
+    print(f"pose (x, y, phi) = {pose} [m, m, rad]")
+    print(f"  IK theta = {np.degrees(q_active).round(2)} deg")
+    print(f"  singularity measures: serial {measure.serial:.3f}, parallel {measure.parallel:.3f} "
+          f"(singular below {measure.threshold:g})")
+    print("  M_hat [kg m^2] =")
+    print("   " + str(M_hat).replace("\n", "\n   "))
+    print(f"  eigenvalues {np.linalg.eigvalsh(M_hat)}")
+    return 0
+
+
+def add_info(sub) -> None:
+    """Declare `rrr-pin info`."""
+    parser = sub.add_parser("info", help="model summary, nominal-pose IK and M_hat")
+    add_profile_options(parser)
+    parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "PHI"),
+                        help="pose [m m rad] (default: the profile's nominal pose)")
+    parser.set_defaults(handler=_info)
+
+
+def _write_model(args) -> int:
+    if args.format == "urdf":
+        from ..model.urdf import urdf_string as to_text
+    else:
+        from ..interop.mjcf import mjcf_string as to_text
+
+    text = to_text(robot_from_args(args).params)
+    if args.output in (None, "-"):
+        sys.stdout.write(text)
+    else:
+        with open(args.output, "w") as f:
+            f.write(text)
+        print(f"wrote {args.output}", file=sys.stderr)
+    return 0
+
+
+def _add_model_file(sub, name: str, help: str) -> None:
+    parser = sub.add_parser(name, help=help)
+    add_profile_options(parser)
+    parser.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    parser.set_defaults(handler=_write_model, format=name)
+
+
+def add_urdf(sub) -> None:
+    """Declare `rrr-pin urdf`."""
+    _add_model_file(sub, "urdf", "write the URDF of a profile")
+
+
+def add_mjcf(sub) -> None:
+    """Declare `rrr-pin mjcf`."""
+    _add_model_file(sub, "mjcf", "write the MJCF (MuJoCo) of a profile, loops closed")
+
+
+def _check_urdf(args) -> int:
+    from ..interop.urdf_lint import check_urdf
+
+    findings = check_urdf(args.file)
+    for finding in findings:
+        print(f"{args.file}: {finding}")
+    if findings:
+        print(f"{len(findings)} finding(s)", file=sys.stderr)
+        return 1
+    print(f"{args.file}: no findings", file=sys.stderr)
+    return 0
+
+
+def add_check_urdf(sub) -> None:
+    """Declare `rrr-pin check-urdf`."""
+    parser = sub.add_parser(
+        "check-urdf", help="lint a URDF for what breaks other tools (exit 1 with findings)")
+    parser.add_argument("file", metavar="FILE", help="the URDF file")
+    parser.set_defaults(handler=_check_urdf)

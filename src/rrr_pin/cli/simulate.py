@@ -1,0 +1,125 @@
+"""`rrr-pin simulate` (one closed-loop run) and `rrr-pin reproduce` (the paper's study)."""
+
+from __future__ import annotations
+
+from .common import add_profile_options, progress_printer
+
+
+def _scenario(args):
+    """The `Scenario` of the flags; the NN starts from the paper's gains for the case."""
+    from ..control import CONTROLLERS, NeuralGainTuning, paper_initial_gains
+    from ..sim.disturbance import DISTURBANCES
+    from ..sim.scenario import Scenario
+
+    disturbed = DISTURBANCES[args.disturbance] is not None
+    neural = issubclass(CONTROLLERS[args.controller], NeuralGainTuning)
+    return Scenario(controller=args.controller, profile=args.profile,
+                    trajectory=args.trajectory, disturbance=args.disturbance,
+                    seed=args.seed, model_error=args.model_error,
+                    initial_error=args.initial_error, duration=args.duration,
+                    control_rate=args.rate, substeps=args.substeps,
+                    torque_limit=args.torque_limit,
+                    gains=paper_initial_gains(disturbed) if neural else {})
+
+
+def _workspace_hint(args) -> str:
+    """Return a hint naming another profile that reaches the whole trajectory, or ""."""
+    from ..errors import RrrPinError
+    from ..model.params import PROFILES
+    from ..model.robot import Robot
+    from ..sim import trajectory
+    from ..sim.scenario import TRAJECTORIES
+
+    if args.params:  # a user's geometry: no profile to suggest
+        return ""
+    path = TRAJECTORIES[args.trajectory]()
+    times = trajectory.time_grid(args.duration or path.duration, args.rate)
+    for name in PROFILES:
+        if name == args.profile:
+            continue
+        try:
+            trajectory.sample(Robot.from_profile(name), path, times)
+        except RrrPinError:
+            continue
+        return (f" (the {name}'s {args.trajectory} lies in the {name} profile's workspace: "
+                f"use --profile {name})")
+    return ""
+
+
+def _simulate(args) -> int:
+    import json
+    from pathlib import Path
+
+    from ..errors import UnreachablePose
+    from ..sim.scenario import run
+    from ..study import plots
+
+    scenario = _scenario(args)
+    model_params = None
+    if args.params:
+        from ..model.params import RobotParams
+
+        model_params = RobotParams.load(args.params)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    where = f"params {args.params!r}" if args.params else f"profile {args.profile!r}"
+    print(f"simulating {scenario.label} with {args.controller.upper()} on {where} ...")
+    try:
+        result, metric = run(scenario, progress=progress_printer(), model_params=model_params)
+    except UnreachablePose as exc:
+        exc.args = (f"{exc}{_workspace_hint(args)}",)
+        raise
+    result.save(out / "result.npz")
+    (out / "metrics.json").write_text(json.dumps(metric, indent=2, allow_nan=False) + "\n")
+    for quantity, make in plots.FIGURES.items():
+        plots.save(make({args.controller: result}, f"{scenario.label}: {quantity}"),
+                   out / f"{quantity}.png")
+    print(f"RMS joint error {metric['rms_joint_error_rad']:.4g} rad, max "
+          f"{metric['max_joint_error_rad']:.4g} rad; RMS pose error "
+          f"{metric['rms_pose_error_m']:.4g} m; max |tau| {metric['max_abs_torque_Nm']:.4g} N m")
+    print(f"wrote {out}/metrics.json, result.npz and {len(plots.FIGURES)} figures")
+    return 0
+
+
+def add_simulate(sub) -> None:
+    """Declare `rrr-pin simulate`; its choices are the library's registries."""
+    from ..control import CONTROLLERS
+    from ..sim.disturbance import DISTURBANCES
+    from ..sim.scenario import TRAJECTORIES
+
+    parser = sub.add_parser("simulate", help="one closed-loop run: metrics.json and figures")
+    add_profile_options(parser)
+    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="nn")
+    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle")
+    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="none")
+    parser.add_argument("--seed", type=int, default=0, help="disturbance seed")
+    parser.add_argument("--model-error", type=float, default=0.0, metavar="FRACTION",
+                        help="plant masses and inertias x (1 + FRACTION) vs the model")
+    parser.add_argument("--initial-error", type=float, default=0.0, metavar="RAD",
+                        help="initial joint error on every joint [rad]")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="simulated time [s] (default: the trajectory's)")
+    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                        help="control rate [Hz]")
+    parser.add_argument("--substeps", type=int, default=1, metavar="N",
+                        help="RK4 steps per control period (default 1)")
+    parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
+                        help="stop the run when |tau| exceeds this [N m] (default: no limit)")
+    parser.add_argument("--out", default="out", metavar="DIR", help="output folder")
+    parser.set_defaults(handler=_simulate)
+
+
+def _reproduce(args) -> int:
+    from ..study.paper import reproduce
+
+    reproduce(args.out, duration=args.duration)
+    return 0
+
+
+def add_reproduce(sub) -> None:
+    """Declare `rrr-pin reproduce`."""
+    parser = sub.add_parser("reproduce", help="the paper's study: figures and REPORT.md")
+    parser.add_argument("--out", default="results", metavar="DIR", help="output folder")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="simulated time per run [s] (default: the paper's 6.3 s)")
+    parser.set_defaults(handler=_reproduce)

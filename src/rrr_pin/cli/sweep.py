@@ -1,0 +1,49 @@
+"""`rrr-pin sweep`: many rollouts on Dask, rows to Parquet, a summary report."""
+
+from __future__ import annotations
+
+import sys
+
+
+def _sweep(args) -> int:
+    from ..sweep.config import SweepConfig
+    from ..sweep.report import write_report
+    from ..sweep.run import run_sweep
+
+    config = SweepConfig.load(args.config)
+    where = args.scheduler or ("this process" if args.workers == 0 else
+                               f"a local Dask cluster of {args.workers or 'all'} workers")
+    print(f"sweep {config.name!r}: {len(config.plan)} rollouts on {where} -> {args.out}",
+          file=sys.stderr, flush=True)
+    outcome = run_sweep(config, args.out, workers=args.workers, scheduler=args.scheduler,
+                        resume=args.resume, progress=not args.no_progress)
+    print(f"{outcome.ran} rollouts run ({outcome.skipped} already done) in "
+          f"{outcome.elapsed_s:.1f} s, {outcome.rate:.2f} rollouts/s; {outcome.failed} of "
+          f"{outcome.total} failed; wrote {outcome.results_path}", file=sys.stderr)
+    if not args.no_report:
+        print(f"wrote {write_report(args.out, config.name)}", file=sys.stderr)
+    return 0
+
+
+def add_sweep(sub) -> None:
+    """Declare `rrr-pin sweep`."""
+    parser = sub.add_parser(
+        "sweep", help="Monte Carlo / gain sweep of rollouts on Dask, results to Parquet",
+        description="Run every rollout of a sweep file (design x controllers x gains x "
+        "seeds) on all local cores, or on an existing Dask cluster with --scheduler; rows "
+        "stream to DIR/rows/ and DIR/results.parquet, then DIR/SWEEP.md summarises them.")
+    parser.add_argument("--config", required=True, metavar="FILE",
+                        help="sweep TOML file (see examples/sweep_small.toml)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="local worker processes (default: one a core; 0: serial, "
+                        "no Dask)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="existing Dask scheduler, e.g. tcp://host:8786 (its workers "
+                        "need rrr_pin installed)")
+    parser.add_argument("--resume", action="store_true",
+                        help="complete an interrupted sweep in DIR without redoing its rows")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-report", action="store_true",
+                        help="skip summary.csv, the plots and SWEEP.md")
+    parser.set_defaults(handler=_sweep)

@@ -1,0 +1,96 @@
+"""The sampled result of a closed-loop run, and the error of a run that could not go on."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInput, RrrPinError
+from ..npz import load_arrays, save_arrays
+
+
+class SimulationError(RrrPinError, RuntimeError):
+    """The simulation could not go on (state diverged, torque limit exceeded).
+
+    Attributes:
+        time: simulated time of the failure [s].
+        reason: short machine-readable reason ("diverged", "torque_limit").
+    """
+
+    def __init__(self, message: str, time: float, reason: str):
+        self.time = float(time)
+        self.reason = reason
+        super().__init__(f"{message} at t = {time:.4f} s")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Sampled closed-loop run; arrays are (N,) or (N, 3), one row per control instant.
+
+    Attributes:
+        time [s]; q_a, dq_a: plant state [rad, rad/s]; q_d, dq_d: reference; pose,
+        pose_desired: actual and desired platform pose [m, m, rad]; tau: commanded torque
+        [N m]; disturbance [N m]; gains: name -> (N, 3); step_time: controller compute time
+        per step [s] (compute and update). With the compiled loop the steps are not timed
+        one by one: `controller.compute` is re-run and timed afterwards at up to
+        `TIMED_STEPS` recorded states, spread over the run, and step_time is NaN at the
+        other steps (use np.nanmedian); info: scenario description (controller, profile,
+        seed, rates, ...).
+    """
+
+    time: np.ndarray
+    q_a: np.ndarray
+    dq_a: np.ndarray
+    q_d: np.ndarray
+    dq_d: np.ndarray
+    pose: np.ndarray
+    pose_desired: np.ndarray
+    tau: np.ndarray
+    disturbance: np.ndarray
+    gains: dict = field(default_factory=dict)
+    step_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+        for value in self.gains.values():
+            value.setflags(write=False)
+
+    @property
+    def joint_error(self) -> np.ndarray:
+        """e = q_d - q_a (N, 3) [rad]."""
+        return self.q_d - self.q_a
+
+    def save(self, path: str | Path) -> Path:
+        """Write to an .npz file (arrays plus JSON `info`) atomically and return its path
+        (".npz" is appended to a name without it)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        arrays = {f.name: getattr(self, f.name) for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        arrays.update({f"gain_{k}": v for k, v in self.gains.items()})
+        return save_arrays(path, {"info": np.array(json.dumps(self.info)), **arrays})
+
+    @classmethod
+    def load(cls, path: str | Path) -> SimulationResult:
+        """Read a file written by `save`.
+
+        Raises:
+            InvalidInput: the file is missing, damaged, or not written by `save`.
+        """
+        names = tuple(f.name for f in fields(cls) if f.name not in ("gains", "info"))
+        data = load_arrays(path, (*names, "info"), name="result file")
+        try:
+            info = json.loads(str(data["info"]))
+        except ValueError as exc:
+            raise InvalidInput("result file", str(path), f"an .npz written by "
+                               f"SimulationResult.save (its info is not JSON: {exc})") from None
+        gains = {k[5:]: v for k, v in data.items() if k.startswith("gain_")}
+        return cls(gains=gains, info=info, **{k: data[k] for k in names})
