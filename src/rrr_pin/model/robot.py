@@ -15,10 +15,12 @@ import pinocchio as pin
 
 from ..errors import InvalidInput, RrrPinError, SingularConfiguration, as_vector
 from . import kinematics
+from .assembly import AssemblyModes, assembly_modes
 from .closure import ClosureSystem
 from .dynamics import ReducedDynamics
 from .params import RobotParams, profile
 from .urdf import read_closures, urdf_string
+from .working_modes import WorkingModes, working_modes
 
 
 class Robot:
@@ -82,6 +84,22 @@ class Robot:
         if not reference:
             return self._fast_path().forward_kinematics(q_active, guess)
         return kinematics.forward_kinematics(self.params, q_active, guess)
+
+    def assembly_modes(self, q_active) -> AssemblyModes:
+        """Return every assembly mode (platform pose) of `q_active` [rad], in closed form
+        (`rrr_pin.model.assembly`); the nominal one is where `forward_kinematics` goes from
+        the nominal pose."""
+        q_active = as_vector("q_active", q_active, 3)
+        try:
+            nominal = self.forward_kinematics(q_active)
+        except RrrPinError:
+            nominal = self.params.nominal_pose
+        return assembly_modes(self.params, q_active, nominal)
+
+    def working_modes(self, pose) -> WorkingModes:
+        """Return the eight elbow branches of `pose` [m, m, rad], each with its actuated
+        angles (`rrr_pin.model.working_modes`); unreachable ones are reported, not raised."""
+        return working_modes(self.params, pose)
 
     def _fast_path(self):
         if self._fast is None:
