@@ -1,5 +1,29 @@
 """Mechanism analysis: assembly and working modes, singularity loci, workspaces, index maps."""
 
 from .modes import as_params, assembly_modes, working_modes
+from .singularity import (
+    SingularityLocus,
+    distance_to_singularity,
+    trace_type1_locus,
+    trace_type2_locus,
+)
+from .workspace import (
+    Workspace,
+    constant_orientation_workspace,
+    dexterous_workspace,
+    total_orientation_workspace,
+)
 
-__all__ = ["as_params", "assembly_modes", "working_modes"]
+__all__ = [
+    "SingularityLocus",
+    "Workspace",
+    "as_params",
+    "assembly_modes",
+    "constant_orientation_workspace",
+    "dexterous_workspace",
+    "distance_to_singularity",
+    "total_orientation_workspace",
+    "trace_type1_locus",
+    "trace_type2_locus",
+    "working_modes",
+]
