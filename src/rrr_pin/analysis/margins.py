@@ -1,0 +1,151 @@
+"""How far a sampled platform path stays from trouble: other assembly modes, Type II
+singularities, ill conditioning.
+
+The path is given as poses (N, 3) [m, m, rad] (sample a trajectory first, e.g.
+``circle()(times)[0]`` of `rrr_pin.sim.trajectory`; this layer sits below `sim`). At every
+sample the actuated angles of the working mode are computed, all assembly modes of those angles
+are found in closed form, and the mode the mechanism is in is tracked: the one nearest the
+previous sample's (the first sample's own pose to start with). A tracked mode that is not the
+commanded pose means the direct kinematics would switch branches on the way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidInput, UnreachablePose
+from ..model.assembly import assembly_modes, pose_distance
+from ..model.kinematics import platform_vertices
+from ..model.working_modes import branch_angles, mode_label, mode_signs
+from .grid import DEFAULT_RESOLUTION
+from .indices import index_values
+from .modes import as_params
+from .singularity import trace_type2_locus
+
+BRANCH_TOLERANCE = 1e-3
+"""Default: flag a path whose tracked assembly mode comes within this `pose_distance` [m]
+of another assembly mode of the same actuated angles."""
+
+_SAME_POSE = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryMargins:
+    """Margins of a path, per sample (arrays (N,)) and summarised.
+
+    Attributes:
+        mode: working-mode label.
+        branch_distance: `pose_distance` [m] from the tracked assembly mode to the nearest
+            other assembly mode of the same angles (inf when it is the only one).
+        tracked: True where the tracked mode is the commanded pose.
+        type2_distance: distance [m] of the platform centre to the Type II locus at the
+            sample's orientation and working mode (inf when there is none).
+        condition: condition number of the homogenised Jacobian (`indices`).
+        branch_tolerance: [m] the flagging threshold.
+    """
+
+    mode: str
+    branch_distance: np.ndarray
+    tracked: np.ndarray
+    type2_distance: np.ndarray
+    condition: np.ndarray
+    branch_tolerance: float
+
+    @property
+    def branches_close(self) -> bool:
+        """True when another assembly mode came within `branch_tolerance`."""
+        return bool(np.min(self.branch_distance) < self.branch_tolerance)
+
+    @property
+    def summary(self) -> dict:
+        """The worst values along the path: plain floats and ints (JSON friendly)."""
+        return {
+            "samples": len(self.condition),
+            "mode": self.mode,
+            "min_branch_distance_m": float(np.min(self.branch_distance)),
+            "branches_close": self.branches_close,
+            "tracked_throughout": bool(np.all(self.tracked)),
+            "min_type2_distance_m": float(np.min(self.type2_distance)),
+            "worst_condition": float(np.max(self.condition)),
+            "worst_condition_sample": int(np.argmax(self.condition)),
+        }
+
+
+def _check_poses(poses) -> np.ndarray:
+    try:
+        poses = np.array(poses, dtype=float)
+    except (TypeError, ValueError):
+        poses = np.zeros((0, 0))
+    if poses.ndim != 2 or poses.shape[1:] != (3,) or len(poses) == 0 \
+            or not np.all(np.isfinite(poses)):
+        raise InvalidInput("poses", poses, "a finite array of shape (N, 3), N >= 1 [m, m, rad]")
+    return poses
+
+
+def trajectory_margins(robot_or_params, poses, mode=None,
+                       branch_tolerance: float = BRANCH_TOLERANCE,
+                       resolution: int = DEFAULT_RESOLUTION) -> TrajectoryMargins:
+    """Return the `TrajectoryMargins` of the path `poses` (N, 3) [m, m, rad] on working mode
+    `mode` (default `params.working_mode`). One Type II locus is traced per distinct
+    orientation of the path (`resolution` grid points along its longer side).
+
+    Raises:
+        InvalidInput: poses of the wrong shape or not finite.
+        UnreachablePose: a sample the working mode cannot reach.
+    """
+    params = as_params(robot_or_params)
+    poses = _check_poses(poses)
+    signs = params.working_mode if mode is None else mode_signs(mode)
+    theta, reach = branch_angles(params, poses, signs)
+    if not reach.all():
+        k, i = np.argwhere(~reach)[0]
+        d = np.linalg.norm(platform_vertices(params, poses[k])[i] - params.base_joints[i])
+        raise UnreachablePose(poses[k], int(i) + 1, d, params.reach, f" (sample {k})")
+    branch = np.empty(len(poses))
+    tracked = np.empty(len(poses), bool)
+    previous = poses[0]
+    for k, q_active in enumerate(theta):
+        found = assembly_modes(params, q_active, nominal_pose=previous).poses
+        gaps = pose_distance(params, found, previous)
+        j = int(np.argmin(gaps))
+        previous = found[j]
+        tracked[k] = pose_distance(params, previous, poses[k]) < _SAME_POSE
+        others = np.delete(found, j, axis=0)
+        branch[k] = np.min(pose_distance(params, others, previous)) if len(others) else np.inf
+    type2 = np.empty(len(poses))
+    for phi in np.unique(poses[:, 2]):
+        rows = poses[:, 2] == phi
+        locus = trace_type2_locus(params, float(phi), signs, resolution)
+        type2[rows] = locus.distance(poses[rows, :2])
+    condition = index_values(params, poses, "condition", signs)
+    for array in (branch, tracked, type2, condition):
+        array.setflags(write=False)
+    return TrajectoryMargins(mode_label(signs), branch, tracked, type2, condition,
+                             float(branch_tolerance))
+
+
+def margins_report(rows) -> list[str]:
+    """Return Markdown lines (a heading, a sentence and a table) for `rows`, an iterable of
+    (task name, robot name, `TrajectoryMargins`)."""
+    lines = [
+        "## Distance from trouble",
+        "",
+        "Along each task: the nearest other assembly mode of the same actuated angles, the "
+        "nearest Type II (parallel) singularity at the task's orientation and working mode, "
+        "and the worst condition number of the Jacobian (rotation scaled by the platform "
+        "circumradius); `rrr_pin.analysis.trajectory_margins`.",
+        "",
+        "| task | robot | mode | samples | nearest other assembly mode [mm] | nearest Type II "
+        "singularity [mm] | worst condition number | mode tracked |",
+        "|---|---|---|---:|---:|---:|---:|---|",
+    ]
+    for task, robot_name, margins in rows:
+        s = margins.summary
+        lines.append(
+            f"| {task} | {robot_name} | {s['mode']} | {s['samples']} | "
+            f"{1e3 * s['min_branch_distance_m']:.1f} | {1e3 * s['min_type2_distance_m']:.1f} | "
+            f"{s['worst_condition']:.2f} | {'yes' if s['tracked_throughout'] else 'no'} |"
+        )
+    return lines
