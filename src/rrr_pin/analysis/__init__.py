@@ -3,6 +3,7 @@
 from .indices import INDICES, IndexMap, index_map, index_values
 from .margins import TrajectoryMargins, margins_report, trajectory_margins
 from .modes import as_params, assembly_modes, working_modes
+from .plots import write_workspace_maps
 from .singularity import (
     SingularityLocus,
     distance_to_singularity,
@@ -35,4 +36,5 @@ __all__ = [
     "trace_type2_locus",
     "trajectory_margins",
     "working_modes",
+    "write_workspace_maps",
 ]
