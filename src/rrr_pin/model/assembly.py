@@ -137,7 +137,10 @@ def assembly_polynomial(params: RobotParams, q_active, offset: float = 0.0) -> n
         q_active: actuated angles theta (3,) [rad].
         offset: the half-angle origin phi_0 [rad].
     """
-    elbow = kinematics.elbows(params, q_active)
+    return _polynomial(params, kinematics.elbows(params, q_active), offset)
+
+
+def _polynomial(params: RobotParams, elbow: np.ndarray, offset: float) -> np.ndarray:
     l2, r = params.distal.length, params.platform.circumradius
     c0, s0 = math.cos(offset), math.sin(offset)
     b = r * _UNIT_VERTICES @ np.array([[c0, s0], [-s0, c0]])  # R(offset) b_i, rows
@@ -177,27 +180,45 @@ def _divide_by_w(c: np.ndarray) -> np.ndarray:
     return g
 
 
-def _vertices(params: RobotParams, pose: np.ndarray) -> np.ndarray:
-    """Platform vertices B_i (3, 2) [m] of one pose (no input checks: internal hot path)."""
-    c, s = math.cos(pose[2]), math.sin(pose[2])
+def _vertices(params: RobotParams, poses: np.ndarray) -> np.ndarray:
+    """Platform vertices B_i (m, 3, 2) [m] of poses (m, 3) (no input checks: hot path)."""
+    c, s = np.cos(poses[:, 2, None]), np.sin(poses[:, 2, None])
     local = params.platform.circumradius * _UNIT_VERTICES
-    return pose[:2] + local @ np.array([[c, s], [-s, c]])
+    return np.stack((poses[:, 0, None] + c * local[:, 0] - s * local[:, 1],
+                     poses[:, 1, None] + s * local[:, 0] + c * local[:, 1]), -1)
 
 
-def _positions(params: RobotParams, elbow: np.ndarray, phi: float) -> list[np.ndarray]:
-    """Return the platform centres P (2,) [m] that satisfy the two difference equations
-    at `phi` and, when those are dependent, the first closure too."""
+def _closure(params: RobotParams, elbow: np.ndarray, poses: np.ndarray):
+    """Return (link B_i - C_i (m, 3, 2), arm B_i - P (m, 3, 2), |link|^2 - l2^2 (m, 3))."""
+    vertex = _vertices(params, poses)
+    link = vertex - elbow
+    f = np.einsum("mij,mij->mi", link, link) - params.distal.length ** 2
+    return link, vertex - poses[:, None, :2], f
+
+
+def _start_poses(params: RobotParams, elbow: np.ndarray, phis: np.ndarray) -> np.ndarray:
+    """Return the poses (k, 3) whose centres solve the two difference equations at each of
+    `phis` [rad] and, where those are dependent, the first closure too."""
     l2 = params.distal.length
-    d = _vertices(params, np.array([0.0, 0.0, phi])) - elbow  # R(phi) b_i - C_i
-    k = np.einsum("ij,ij->i", d, d) - l2 * l2
-    m = 2.0 * (d[1:] - d[0])
-    v = k[0] - k[1:]
-    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
-    if abs(det) > 1e-9 * float(np.sum(m * m)):
-        return [np.array([m[1, 1] * v[0] - m[0, 1] * v[1], m[0, 0] * v[1] - m[1, 0] * v[0]]) / det]
-    # rank one: P = p0 + s n on a line; put it on the first closure |P + d_1|^2 = l2^2
-    _, sigma, vt = np.linalg.svd(m)
-    p0 = vt[0] * (np.linalg.svd(m)[0][:, 0] @ v) / sigma[0] if sigma[0] > 0 else np.zeros(2)
+    d = _vertices(params, np.column_stack((np.zeros((len(phis), 2)), phis))) - elbow
+    k = np.einsum("mij,mij->mi", d, d) - l2 * l2
+    m = 2.0 * (d[:, 1:] - d[:, :1])  # rows 2 (d_i - d_1), i = 2, 3
+    v = k[:, :1] - k[:, 1:]
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    regular = np.abs(det) > 1e-9 * np.sum(m * m, axis=(1, 2))
+    safe = np.where(regular, det, 1.0)
+    x = (m[:, 1, 1] * v[:, 0] - m[:, 0, 1] * v[:, 1]) / safe
+    y = (m[:, 0, 0] * v[:, 1] - m[:, 1, 0] * v[:, 0]) / safe
+    poses = [np.column_stack((x, y, phis))[regular]]
+    for j in np.flatnonzero(~regular):
+        poses += [np.r_[centre, phis[j]] for centre in _line_positions(d[j], m[j], v[j], l2)]
+    return np.vstack(poses)
+
+
+def _line_positions(d: np.ndarray, m: np.ndarray, v: np.ndarray, l2: float) -> list:
+    """Rank-one case: P = p0 + s n on a line, put on the first closure |P + d_1| = l2."""
+    u, sigma, vt = np.linalg.svd(m)
+    p0 = vt[0] * (u[:, 0] @ v) / sigma[0] if sigma[0] > 0 else np.zeros(2)
     n = vt[1]
     q = p0 + d[0]
     half_b, c = n @ q, q @ q - l2 * l2
@@ -208,51 +229,45 @@ def _positions(params: RobotParams, elbow: np.ndarray, phi: float) -> list[np.nd
     return [p0 + (-half_b - root) * n, p0 + (-half_b + root) * n]
 
 
-def _closure(params: RobotParams, elbow: np.ndarray, pose: np.ndarray):
-    """Return (link B_i - C_i (3, 2), arm B_i - P (3, 2), |link|^2 - l2^2 (3,))."""
-    vertex = _vertices(params, pose)
-    link = vertex - elbow
-    return link, vertex - pose[:2], np.einsum("ij,ij->i", link, link) - params.distal.length ** 2
-
-
-def _polish(params: RobotParams, elbow: np.ndarray, pose: np.ndarray):
-    """Return (pose, converged): Newton steps on |B_i - C_i|^2 = l2^2 from `pose`."""
+def _polish(params: RobotParams, elbow: np.ndarray, poses: np.ndarray):
+    """Return (poses, converged (m,)): Newton steps on |B_i - C_i|^2 = l2^2, all at once."""
     tolerance = _RESIDUAL_TOLERANCE * params.distal.length ** 2
+    poses = poses.copy()
+    alive = np.ones(len(poses), bool)
     for _ in range(_POLISH_ITERATIONS):
-        link, arm, f = _closure(params, elbow, pose)
-        if np.max(np.abs(f)) <= tolerance:
-            return pose, True
-        jac = 2.0 * np.column_stack((link, link[:, 1] * arm[:, 0] - link[:, 0] * arm[:, 1]))
-        try:
-            pose = pose - np.linalg.solve(jac, f)
-        except np.linalg.LinAlgError:
-            return pose, False
-        if not np.all(np.isfinite(pose)):
-            return pose, False
-        pose[2] = wrap_angle(pose[2])
-    return pose, bool(np.max(np.abs(_closure(params, elbow, pose)[2])) <= 100 * tolerance)
+        link, arm, f = _closure(params, elbow, poses)
+        alive &= np.all(np.isfinite(f), axis=1)
+        move = alive & (np.max(np.abs(f), axis=1) > tolerance)
+        if not move.any():
+            break
+        moment = link[..., 1] * arm[..., 0] - link[..., 0] * arm[..., 1]
+        jac = 2.0 * np.concatenate((link, moment[..., None]), -1)
+        solvable = np.abs(np.linalg.det(jac)) > 1e-300
+        alive &= solvable | ~move
+        move &= solvable
+        poses[move] -= np.linalg.solve(jac[move], f[move][..., None])[..., 0]
+        poses[:, 2] = wrap_angle(poses[:, 2])
+    f = _closure(params, elbow, poses)[2]
+    with np.errstate(invalid="ignore"):
+        return poses, alive & (np.max(np.abs(f), axis=1) <= 100 * tolerance)
 
 
-def _parallel_measures(params: RobotParams, elbow: np.ndarray, poses: np.ndarray) -> np.ndarray:
+def _parallel_measures(params: RobotParams, link: np.ndarray, arm: np.ndarray) -> np.ndarray:
     """The parallel singularity measure of each pose (n,), as `kinematics.singularity_measure`:
     inverse condition number of A with its rotation column divided by the circumradius."""
-    a = np.empty((len(poses), 3, 3))
-    for j, pose in enumerate(poses):
-        link, arm, _ = _closure(params, elbow, pose)
-        n = link / np.hypot(link[:, 0], link[:, 1])[:, None]
-        a[j] = np.column_stack((n, (n[:, 1] * arm[:, 0] - n[:, 0] * arm[:, 1])
-                                / params.platform.circumradius))
-    if len(poses) == 0:
+    if len(link) == 0:
         return np.zeros(0)
-    sigma = np.linalg.svd(a, compute_uv=False)
+    n = link / np.linalg.norm(link, axis=-1)[..., None]
+    moment = (n[..., 1] * arm[..., 0] - n[..., 0] * arm[..., 1]) / params.platform.circumradius
+    sigma = np.linalg.svd(np.concatenate((n, moment[..., None]), -1), compute_uv=False)
     return sigma[:, -1] / sigma[:, 0]
 
 
-def _candidate_angles(params: RobotParams, q_active: np.ndarray) -> tuple[np.ndarray, float]:
+def _candidate_angles(params: RobotParams, elbow: np.ndarray) -> tuple[np.ndarray, float]:
     """Return (phi of the near-real roots [rad], offset [rad])."""
     best = None
     for offset in _OFFSETS:
-        g = assembly_polynomial(params, q_active, offset)
+        g = _polynomial(params, elbow, offset)
         scale = np.max(np.abs(g))
         ratio = abs(g[6]) / scale if scale > 0 else 0.0
         if best is None or ratio > best[0]:
@@ -260,9 +275,10 @@ def _candidate_angles(params: RobotParams, q_active: np.ndarray) -> tuple[np.nda
         if ratio >= _LEADING_RATIO:
             break
     _, g, offset = best
-    if not np.any(g):
+    nonzero = np.flatnonzero(g)
+    if len(nonzero) == 0:
         return np.zeros(0), offset
-    roots = np.roots(np.trim_zeros(g[::-1], "f"))
+    roots = np.roots(g[nonzero[-1]::-1])
     real = roots[np.abs(roots.imag) <= ROOT_IMAGINARY_TOLERANCE * (1.0 + np.abs(roots))].real
     return wrap_angle(offset + 2.0 * np.arctan(real)), offset
 
@@ -281,27 +297,25 @@ def assembly_modes(params: RobotParams, q_active, nominal_pose=None) -> Assembly
     """
     q_active = as_vector("q_active", q_active, 3)
     elbow = kinematics.elbows(params, q_active)
-    phis, offset = _candidate_angles(params, q_active)
+    phis, offset = _candidate_angles(params, elbow)
     found: list[np.ndarray] = []
     merged = 0
-    for phi in phis:
-        for centre in _positions(params, elbow, float(phi)):
-            pose, ok = _polish(params, elbow, np.array([centre[0], centre[1], phi]))
-            if not ok:
-                continue
+    if len(phis):
+        polished, ok = _polish(params, elbow, _start_poses(params, elbow, phis))
+        for pose in polished[ok]:
             if found and np.min(pose_distance(params, np.array(found), pose)) < MERGE_DISTANCE:
                 merged += 1
-                continue
-            found.append(pose)
+            else:
+                found.append(pose)
     poses = np.array(found, dtype=float).reshape(-1, 3)
     poses = poses[np.lexsort((poses[:, 1], poses[:, 0], poses[:, 2]))]
-    link = np.array([_closure(params, elbow, p)[0] for p in poses]).reshape(-1, 3, 2)
+    link, arm, _ = _closure(params, elbow, poses)
     passive = wrap_angle(np.arctan2(link[..., 1], link[..., 0]) - q_active)
     return _frozen(AssemblyModes(
         q_active=q_active,
         poses=poses,
         passive=passive,
-        parallel_measure=_parallel_measures(params, elbow, poses),
+        parallel_measure=_parallel_measures(params, link, arm),
         nominal_index=_nominal_index(params, q_active, poses, nominal_pose),
         merged_roots=merged,
         offset=offset,
