@@ -50,9 +50,13 @@ def plot_workspace(workspace, ax=None, color="C0", label=None):
                 alpha=0.25)
     for k, ring in enumerate(workspace.boundary):
         ax.plot(*ring.T, color=color, linewidth=1.2,
-                label=(label or f"{workspace.kind}, {workspace.area * 1e4:.1f} cm^2") if k == 0
-                else None)  # fmt: skip
+                label=(label or _label(workspace)) if k == 0 else None)
     return _finish(ax, f"{workspace.kind} workspace")
+
+
+def _label(workspace) -> str:
+    mode = f", mode {workspace.mode}" if workspace.mode else ""
+    return f"{workspace.kind}{mode}, {workspace.area * 1e4:.1f} cm^2"
 
 
 def plot_loci(loci, ax=None):
