@@ -150,17 +150,18 @@ def working_modes(params: RobotParams, pose) -> WorkingModes:
     branches are reported (q_active None), not raised."""
     pose = as_vector("pose", pose, 3)
     pose.setflags(write=False)
-    modes = []
-    reach = None
-    for label in MODE_LABELS:
-        signs = mode_signs(label)
-        theta, reach = branch_angles(params, pose, signs)
-        if reach.all():
-            theta.setflags(write=False)
-            link = kinematics.platform_vertices(params, pose) - kinematics.elbows(params, theta)
-            beta = np.arctan2(link[:, 1], link[:, 0]) - theta
-            modes.append(WorkingMode(label, signs, theta, float(np.min(np.abs(np.sin(beta))))))
-        else:
-            modes.append(WorkingMode(label, signs, None, 0.0))
-    unreachable = tuple(int(i) + 1 for i in np.flatnonzero(~reach))
+    signs = np.array([mode_signs(label) for label in MODE_LABELS])
+    theta, reach = branch_angles(params, np.broadcast_to(pose, (8, 3)), signs)
+    unreachable = tuple(int(i) + 1 for i in np.flatnonzero(~reach[0]))
+    if unreachable:
+        modes = [WorkingMode(label, tuple(s), None, 0.0) for label, s in zip(
+            MODE_LABELS, signs.tolist(), strict=True)]
+    else:
+        # |sin beta_i| is the same on both branches of a limb
+        link = kinematics.platform_vertices(params, pose) - kinematics.elbows(params, theta[0])
+        serial = float(np.min(np.abs(np.sin(np.arctan2(link[:, 1], link[:, 0]) - theta[0]))))
+        modes = []
+        for label, s, q_active in zip(MODE_LABELS, signs.tolist(), theta, strict=True):
+            q_active.setflags(write=False)
+            modes.append(WorkingMode(label, tuple(s), q_active, serial))
     return WorkingModes(pose, tuple(modes), mode_label(params.working_mode), unreachable)
