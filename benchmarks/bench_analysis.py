@@ -39,15 +39,18 @@ def cases(robot: Robot) -> dict:
     q = robot.configuration(q_active, pose)
     v = robot.velocity(q_active, np.array([0.5, -0.3, 0.2]), pose)
     solve, tau = robot.closures.constraint_dynamics(), np.zeros(robot.model.nv)
-    six = robot.inverse_kinematics([0.22, 0.17, 0.4])  # angles with two assembly modes
+    # angles with 6 and with 2 assembly modes, a little off the nominal pose so that the
+    # Newton run that names the nominal mode iterates
+    six = robot.inverse_kinematics(pose + [0.02, 0.0, -0.2])
+    two = robot.inverse_kinematics(pose + [0.01, -0.01, 0.1])
     grid = _grid_200(robot.params)
     table = {
         BASELINE: lambda: solve(q, v, tau),
-        "Robot.assembly_modes (closed form, nominal by compiled FK)": lambda: (
-            robot.assembly_modes(q_active)),
-        "analysis.assembly_modes(params) (nominal by numpy Newton FK)": lambda: (
-            assembly_modes(robot.params, q_active)),
-        "Robot.assembly_modes, another theta (2 modes)": lambda: robot.assembly_modes(six),
+        "Robot.assembly_modes, 6 modes (nominal one by the compiled FK)": lambda: (
+            robot.assembly_modes(six)),
+        "analysis.assembly_modes(params), same angles (nominal one by the numpy FK)": lambda: (
+            assembly_modes(robot.params, six)),
+        "Robot.assembly_modes, 2 modes": lambda: robot.assembly_modes(two),
         "Robot.working_modes (8 IK branches)": lambda: working_modes(robot, pose),
     }
     for name in INDICES:
