@@ -199,3 +199,14 @@ def test_bad_input_is_a_named_error(robot):
         robot.assembly_modes([0.1, np.nan, 0.2])
     with pytest.raises(InvalidInput, match="robot"):
         assembly_modes("paper", [0.1, 0.2, 0.3])
+
+
+def test_modes_table_lists_every_mode_and_marks_the_nominal(robot):
+    from rrr_pin.analysis import modes_table
+
+    modes = assembly_modes(robot, kinematics.inverse_kinematics(robot.params,
+                                                                robot.params.nominal_pose))
+    lines = modes_table(modes)
+    assert len(lines) == modes.count + 2
+    assert lines[1 + modes.nominal_index].endswith("nominal")
+    assert lines[-1].startswith(f"{modes.count} assembly mode(s); no singularity nearby")

@@ -15,7 +15,7 @@ and inverse kinematics behind `assembly_modes` and `working_modes` live in the m
 
 from .indices import INDICES, IndexMap, index_map, index_values
 from .margins import TrajectoryMargins, margins_report, trajectory_margins
-from .modes import as_params, assembly_modes, working_modes
+from .modes import as_params, assembly_modes, modes_table, working_modes
 from .plots import write_workspace_maps
 from .singularity import (
     SingularityLocus,
@@ -44,6 +44,7 @@ __all__ = [
     "index_map",
     "index_values",
     "margins_report",
+    "modes_table",
     "total_orientation_workspace",
     "trace_type1_locus",
     "trace_type2_locus",

@@ -88,8 +88,9 @@ def trajectory_margins(robot_or_params, poses, mode=None,
                        branch_tolerance: float = BRANCH_TOLERANCE,
                        resolution: int = DEFAULT_RESOLUTION) -> TrajectoryMargins:
     """Return the `TrajectoryMargins` of the path `poses` (N, 3) [m, m, rad] on working mode
-    `mode` (default `params.working_mode`). One Type II locus is traced per distinct
-    orientation of the path (`resolution` grid points along its longer side).
+    `mode` (default `params.working_mode`). Cost: one closed-form direct kinematics per
+    sample (about 0.5 ms) and one Type II locus per distinct orientation of the path
+    (`resolution` grid points along its longer side, about 0.1 s at 300).
 
     Raises:
         InvalidInput: poses of the wrong shape or not finite.

@@ -7,6 +7,8 @@ it; these functions accept either a robot or its parameters, for the grid tools 
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import InvalidInput
 from ..model import assembly
 from ..model import working_modes as branches
@@ -43,3 +45,17 @@ def working_modes(robot_or_params, pose) -> branches.WorkingModes:
     """Return the eight elbow branches of `pose` [m, m, rad] (`WorkingModes`), each with its
     actuated angles [rad] or reported unreachable."""
     return branches.working_modes(as_params(robot_or_params), pose)
+
+
+def modes_table(modes: assembly.AssemblyModes) -> list[str]:
+    """Return text lines listing the assembly modes: index, x [m], y [m], phi [deg], the
+    parallel singularity measure, the nominal mark, and a closing line with the flags."""
+    lines = [f"{'#':>2} {'x [m]':>9} {'y [m]':>9} {'phi [deg]':>10} {'parallel':>9}"]
+    for k, (pose, measure) in enumerate(zip(modes.poses, modes.parallel_measure, strict=True)):
+        mark = "  nominal" if k == modes.nominal_index else ""
+        lines.append(f"{k:>2} {pose[0]:9.5f} {pose[1]:9.5f} {np.degrees(pose[2]):10.3f} "
+                     f"{measure:9.4f}{mark}")
+    flags = "near a parallel singularity" if modes.near_singular else "no singularity nearby"
+    lines.append(f"{modes.count} assembly mode(s); {flags}; double roots merged: "
+                 f"{modes.merged_roots}")
+    return lines
