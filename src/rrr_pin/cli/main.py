@@ -27,11 +27,11 @@ def _subcommands() -> tuple:
     """The `add_<name>(subparsers)` functions, in the order `rrr-pin --help` lists them."""
     # imported on use: `import rrr_pin.cli` stays light, and `python -m rrr_pin.cli.bench`
     # does not find its module already imported
-    from . import bench, model, servo, simulate, sweep, view
+    from . import analysis, bench, model, servo, simulate, sweep, view
 
     return (model.add_info, model.add_urdf, simulate.add_simulate, simulate.add_reproduce,
-            view.add_view, model.add_mjcf, model.add_check_urdf, sweep.add_sweep,
-            servo.add_servo, bench.add_bench)
+            view.add_view, analysis.add_workspace, analysis.add_modes, model.add_mjcf,
+            model.add_check_urdf, sweep.add_sweep, servo.add_servo, bench.add_bench)
 
 
 def main(argv=None) -> int:

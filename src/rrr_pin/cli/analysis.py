@@ -1,0 +1,83 @@
+"""`rrr-pin workspace` and `rrr-pin modes`: the mechanism analysis from the command line."""
+
+from __future__ import annotations
+
+import argparse
+
+from .common import add_profile_options, robot_from_args
+
+
+def _workspace(args) -> int:
+    import numpy as np
+
+    from ..analysis import write_workspace_maps
+    from ..model.working_modes import mode_label
+    from ..sim.trajectory import circle, line
+
+    robot = robot_from_args(args)
+    paths = {}
+    for name, make in (("circle", circle), ("line", line)):
+        path = make()
+        poses = np.asarray(path(np.linspace(0.0, path.duration, 200))[0])
+        if np.all(np.abs(poses[:, 2] - args.phi) < 1e-9) and _reachable(robot, poses):
+            paths[name] = poses  # drawn only at their orientation, where the robot reaches
+    print(f"workspace of {robot.params.name!r} at phi = {args.phi:g} rad "
+          f"(mode {args.mode or mode_label(robot.params.working_mode)}) ...")
+    written = write_workspace_maps(robot, args.phi, args.mode, args.out, paths=paths,
+                                   resolution=args.resolution)
+    for path in written.values():
+        print(f"wrote {path}")
+    return 0
+
+
+def _reachable(robot, poses) -> bool:
+    from ..errors import RrrPinError
+
+    try:
+        for pose in poses:
+            robot.inverse_kinematics(pose)
+    except RrrPinError:
+        return False
+    return True
+
+
+def add_workspace(sub) -> None:
+    parser = sub.add_parser(
+        "workspace", help="workspace, singularity loci and condition-number maps at one phi",
+        description="Write workspace.png (reachable region, the working mode's "
+        "singularity-free part, Type I/II loci), singularity.png, condition.png and maps.npz "
+        "for the platform orientation phi; the paper's circle and the prototype's line are "
+        "drawn where their orientation is phi.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    add_profile_options(parser)
+    parser.add_argument("--phi", type=float, default=0.0, metavar="RAD",
+                        help="platform orientation [rad]")
+    parser.add_argument("--mode", default=None, metavar="SSS",
+                        help="working mode as elbow signs, e.g. +++ or +-+ (default: the "
+                        "profile's)")
+    parser.add_argument("--resolution", type=int, default=300, metavar="N",
+                        help="grid points per side")
+    parser.add_argument("-o", "--out", default="workspace", metavar="DIR",
+                        help="output folder")
+    parser.set_defaults(handler=_workspace)
+
+
+def _modes(args) -> int:
+    from ..analysis import modes_table
+
+    robot = robot_from_args(args)
+    for row in modes_table(robot.assembly_modes(args.theta)):
+        print(row)
+    return 0
+
+
+def add_modes(sub) -> None:
+    parser = sub.add_parser(
+        "modes", help="every assembly mode (platform pose) of three actuated angles",
+        description="Solve the direct kinematics in closed form (a degree-6 polynomial) and "
+        "print every real assembly mode, marking the one the Newton FK reaches from the "
+        "nominal pose.", formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    add_profile_options(parser)
+    parser.add_argument("--theta", type=float, nargs=3, required=True,
+                        metavar=("T1", "T2", "T3"), help="actuated angles [rad]")
+    parser.set_defaults(handler=_modes)
