@@ -28,6 +28,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from rrr_pin.sim.scenario import Scenario
 from rrr_pin.sweep.config import SweepConfig
 from rrr_pin.sweep.run import run_rollout, run_sweep
@@ -86,6 +88,37 @@ def scaling(seeds: int = 16, repeats: int = 3) -> dict[int, float]:
     return rates
 
 
+def physics_rate(seeds: int = 16) -> float:
+    """Return rollouts per second [1/s] of the compiled closed loop alone for the rollouts of
+    `scaling` (robots, reference and disturbance prepared untimed): the rate physics allows
+    one worker."""
+    from rrr_pin.control import CONTROLLERS
+    from rrr_pin.fast.loop import closed_loop
+    from rrr_pin.sim.disturbance import DISTURBANCES
+    from rrr_pin.sim.trajectory import circle, sample, time_grid
+    from rrr_pin.sweep.run import cached_robot
+
+    elapsed, count = 0.0, 0
+    for rollout in _scaling_config(seeds).plan:
+        spec = Scenario(**rollout.scenario)
+        plant = cached_robot(spec.profile, spec.model_error)
+        model = cached_robot(spec.profile)
+        controller = CONTROLLERS[spec.controller](model, **spec.gains)
+        times = time_grid(spec.duration, spec.control_rate)
+        ref = sample(plant, circle(), times)
+        dist = DISTURBANCES[spec.disturbance].sequence(times, np.random.default_rng(spec.seed))
+        pose0 = plant.forward_kinematics(ref.q[0] + spec.initial_error, ref.pose[0])
+        controller.reset(pose0)
+        state = np.concatenate([ref.q[0] + spec.initial_error, ref.dq[0], pose0, pose0])
+        args = (plant.fast_path, model.fast_path, controller.compiled_law)
+        started = time.perf_counter()
+        closed_loop(*args, controller.law_vector_for(1 / spec.control_rate), ref, state,
+                    np.array(dist, dtype=float), 1 / spec.control_rate, spec.substeps)
+        elapsed += time.perf_counter() - started
+        count += 1
+    return count / elapsed
+
+
 def client_memory(rollouts: int = 10_000) -> dict:
     """Run a `rollouts`-rollout sweep in a fresh process; return its size, time, peak RSS."""
     seeds = -(-rollouts // 3)
@@ -102,12 +135,17 @@ def rows(quick: bool = False, *, seeds: int | None = None, repeats: int = 3,
     """Return the benchmark table rows (`quick`: smaller sweeps, same measurements;
     `seeds`, `repeats`, `rollouts` override the sizes, for tests)."""
     rates = scaling(seeds or (6 if quick else 16), repeats)
+    physics = max(physics_rate(seeds or (6 if quick else 16)) for _ in range(repeats))
     memory = client_memory(rollouts or (1_000 if quick else 10_000))
     efficiency = rates[2] / (2 * rates[1])
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     return [
         {"name": f"sweep, 1 worker (0.5 s rollouts, chunk 2, best of {repeats})",
          "value": round(rates[1], 3), "unit": "rollouts/s", "goal": ""},
+        {"name": "same rollouts, compiled closed loop alone (one process)",
+         "value": round(physics, 3), "unit": "rollouts/s", "goal": ""},
+        {"name": "sweep, 1 worker / compiled loop alone", "value": round(rates[1] / physics, 3),
+         "unit": "", "goal": ">= 0.7"},
         {"name": "sweep, 2 workers (same)", "value": round(rates[2], 3), "unit": "rollouts/s",
          "goal": ""},
         {"name": f"sweep scaling efficiency rate(2) / (2 rate(1)) (load average {load} on "

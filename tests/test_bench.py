@@ -30,7 +30,7 @@ def test_warm_up_builds_every_kernel():
     assert bench.warm_up() > 0
     from rrr_pin.fast import kernels as fast
 
-    for kernel in (fast.assemble_kernel, fast.project_kernel, fast.assemble_law_kernel,
-                   fast.torque_kernel, fast.forward_kinematics_into,
+    for kernel in (fast.assemble_kernel, fast.terms_kernel, fast.forward_dynamics_kernel,
+                   fast.inverse_dynamics_kernel, fast.law_kernel, fast.forward_kinematics_into,
                    fast.closed_loop_kernel):
         assert kernel.signatures, kernel  # compiled (or loaded from the cache)

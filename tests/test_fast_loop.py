@@ -8,8 +8,9 @@ from helpers import random_states
 from rrr_pin import InvalidInput, Robot, RobotParams
 from rrr_pin.control import ComputedTorque, HybridSlidingMode, NeuralGainTuning
 from rrr_pin.errors import GainOverflow
-from rrr_pin.fast import kernels as fast
 from rrr_pin.fast import loop as fast_loop
+from rrr_pin.model.dynamics import tree_mass_matrix
+from rrr_pin.model.robot import tree_matches_pinocchio
 from rrr_pin.sim import (
     GaussianDisturbance,
     SimulationError,
@@ -29,20 +30,24 @@ def paper(paper_robot):
 @pytest.mark.parametrize("gravity", [(0.0, 0.0, -9.81), (0.0, -9.81, 0.0), (0.3, -9.7, -1.0)])
 def test_closed_form_tree_equals_pinocchio(gravity):
     robot = Robot(RobotParams(gravity=gravity))
-    work = robot.fast_path.work.copy()
-    dyn = fast.inertia_vector(robot.params)
     data = robot.model.createData()
-    M_tree, nle_tree = np.zeros((9, 9)), np.zeros(9)
     for q_active, dq_active, pose in random_states(robot, 20, seed=40):
-        assert fast.assemble_kernel(work, q_active, dq_active, pose) == fast.OK
-        q, v = work[fast.W_Q:fast.W_Q + 9], work[fast.W_V:fast.W_V + 9]
-        fast.tree_terms_kernel(work, dyn, M_tree, nle_tree)
-        M = pin.crba(robot.model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        q, v, M_tree, nle_tree = robot.fast_path.tree_terms(q_active, dq_active, pose)
+        M = tree_mass_matrix(robot.model, data, q)
         nle = pin.nonLinearEffects(robot.model, data, q, v)
         assert np.abs(M_tree - M).max() <= 1e-14 * np.abs(M).max()
         assert np.abs(nle_tree - nle).max() <= 1e-13 * np.abs(nle).max()
-    assert fast_loop.tree_matches_pinocchio(robot, robot.fast_path)
+    assert tree_matches_pinocchio(robot, robot.fast_path)
+
+
+def test_a_tree_that_differs_from_pinocchio_gets_no_fast_path():
+    robot = Robot()
+    robot.model.inertias[4].mass *= 1.01  # Pinocchio's model no longer fits the closed form
+    assert robot.fast_path is None
+    pose = robot.params.nominal_pose
+    M_hat, _, _ = robot.terms(robot.inverse_kinematics(pose), np.zeros(3), pose)
+    assert np.allclose(M_hat, robot.dynamics.terms(robot.configuration(
+        robot.inverse_kinematics(pose), pose, reference=True), np.zeros(3))[0], rtol=1e-14)
 
 
 def _compare(fast_result, python_result, rel=1e-9, gain_rel=1e-12):
@@ -197,6 +202,6 @@ def test_the_compiled_loop_refuses_a_misshapen_disturbance(paper):
     for bad in (np.zeros((11, 2)), np.zeros((10, 3)), np.full((11, 3), np.nan)):
         state = np.concatenate([ref.q[0], ref.dq[0], pose, pose])
         with pytest.raises(InvalidInput, match=r"disturbance: expected finite torques of shape"):
-            fast_loop.closed_loop(paper, paper.fast_path, paper, paper.fast_path,
+            fast_loop.closed_loop(paper.fast_path, paper.fast_path,
                                   controller.compiled_law, controller.law_vector_for(1e-3), ref,
                                   state, bad, 1e-3, 1)

@@ -74,6 +74,7 @@ def _pinocchio_cases(robot: Robot) -> dict:
     model, data = robot.model, robot.model.createData()
     solve = robot.closures.constraint_dynamics()
     tau = np.zeros(robot.model.nv)
+    tau3 = np.array([0.1, -0.2, 0.05])
     off = pose + np.array([1e-6, -1e-6, 1e-6])  # a predictor's miss: Newton iterates
     return {
         BASELINE: lambda: solve(q, v, tau),
@@ -88,6 +89,12 @@ def _pinocchio_cases(robot: Robot) -> dict:
         "Robot.forward_kinematics: fast, 1e-6 off": lambda: robot.forward_kinematics(
             q_active, off
         ),
+        "Robot.forward_dynamics: fast": lambda: robot.forward_dynamics(
+            q_active, dq_active, tau3, pose),
+        "Robot.inverse_dynamics: fast": lambda: robot.inverse_dynamics(
+            q_active, dq_active, tau3, pose),
+        "Robot.mass_matrix + Robot.bias: fast": lambda: (
+            robot.mass_matrix(q_active, pose), robot.bias(q_active, dq_active, pose)),
     }
 
 
@@ -138,8 +145,14 @@ def _mujoco_cases(robot: Robot) -> dict:
 def control_cases(robot: Robot) -> tuple[dict, dict]:
     """Return (cases, goals): the per-call callables of the table and their targets."""
     cases = {**_pinocchio_cases(robot), **_controller_cases(robot), **_mujoco_cases(robot)}
-    goals = {"Robot.terms: fast, warm start 1e-6 off": "<= 0.75x",
-             "CTC step: ComputedTorque.compute along the circle": "<= 1.0x"}
+    goals = {"Robot.terms: fast, warm start 1e-6 off": "<= 0.5x",
+             "Robot.terms: fast, pose assembled": "<= 0.5x",
+             "Robot.forward_dynamics: fast": "<= 0.6x",
+             "Robot.inverse_dynamics: fast": "<= 0.6x",
+             "Robot.mass_matrix + Robot.bias: fast": "<= 0.6x each",
+             "CTC step: ComputedTorque.compute along the circle": "<= 0.6x",
+             "HybridSlidingMode step: compute (fused compiled law)": "<= 0.6x",
+             "NeuralGainTuning step: compute (fused compiled law)": "<= 0.6x"}
     return cases, goals
 
 

@@ -10,7 +10,10 @@ The readable reference is `kinematics.forward_kinematics` + `closure.ClosureSyst
 `dynamics.ReducedDynamics`; this module computes the same quantities for the 3-RRR in
 closed form, in numba kernels (`cache=True`) that keep every intermediate in local
 scalars, because numpy's per-call overhead on 3-vectors (0.3-3.5 us an operation) costs
-ten times more than the arithmetic. Pinocchio still gives M (CRBA) and nle (RNEA).
+ten times more than the arithmetic. The tree's M and nle are in closed form too (`_limb_tree`,
+checked against Pinocchio's CRBA and RNEA when a `Robot` builds its fast path), so one kernel
+call gives M_hat and h_hat (`terms_kernel`), the forward or inverse dynamics with the solve
+fused in, or the torque of a control law (`law_kernel`).
 
 Closure of limb i (world XY, E the rotation by +90 deg), with c_i = l1 u(theta_i),
 d_i = l2 u(theta_i + beta_i), a_i = R(phi) r_i (platform centre P to vertex B_i):
@@ -78,6 +81,9 @@ if TYPE_CHECKING:
 
 OK, BAD_INPUT, FK_SINGULAR, FK_FAILED, NEAR_SINGULAR = 0, 1, 2, 3, 4
 """Kernel status codes."""
+BIAS_OVERFLOW, OUTPUT_OVERFLOW = 7, 8
+"""Statuses of the fused calls: h_hat non-finite (rates too large), or the result (q'' or
+tau) non-finite (torques or accelerations too large)."""
 
 SINGULARITY_MARGIN = 2.0
 """The kernel's closed-form parallel measure (eigenvalues of A^T A, accurate to ~2e-4
@@ -92,9 +98,9 @@ G_SIZE = 19
 # layout of the work vector: geometry (19, padded to 20), q (9), v (9, padded to 10),
 # W (9 x 3, row-major), drift (9),
 # limb vectors c_i = l1 u(theta_i) and d_i = l2 u(theta_i + beta_i) (3 x 4: cx, cy, dx, dy)
-# and the commanded acceleration of the CTC law (3); q and v start on 16-byte boundaries
-# so that Pinocchio (eigenpy) maps them without a copy
-W_Q, W_V, W_W, W_DRIFT, W_LIMBS, W_ACC, W_SIZE = 20, 30, 39, 66, 75, 87, 90
+# a spare slot (3) and the inertia vector (layout `_D_*`, 10);
+# q and v start on 16-byte boundaries so that Pinocchio (eigenpy) maps them without a copy
+W_Q, W_V, W_W, W_DRIFT, W_LIMBS, W_ACC, W_DYN, W_SIZE = 20, 30, 39, 66, 75, 87, 90, 100
 IDX_POSE, IDX_ACTIVE, IDX_PASSIVE = (0, 1, 2), (3, 5, 7), (4, 6, 8)
 
 
@@ -377,73 +383,6 @@ def assemble_kernel(work, q_active, dq_active, pose_guess):
     )  # fmt: skip
 
 
-@njit(cache=True)
-def _project(work, M, nle):
-    """M_hat = W^T M W and h_hat = W^T (M W-dot dq_a + nle) as scalars
-    (m00, m01, m02, m11, m12, m22, h0, h1, h2); only M's upper triangle is read (CRBA's
-    convention)."""
-    w, z = W_W, W_DRIFT
-    m00 = m01 = m02 = m11 = m12 = m22 = h0 = h1 = h2 = 0.0
-    for i in range(9):
-        wi0, wi1, wi2 = work[w + 3 * i], work[w + 3 * i + 1], work[w + 3 * i + 2]
-        # row i of M W and of M z + nle, from the upper triangle only
-        t0 = t1 = t2 = 0.0
-        tz = nle[i]
-        for k in range(i):
-            m = M[k, i]
-            t0 += m * work[w + 3 * k]
-            t1 += m * work[w + 3 * k + 1]
-            t2 += m * work[w + 3 * k + 2]
-            tz += m * work[z + k]
-        for k in range(i, 9):
-            m = M[i, k]
-            t0 += m * work[w + 3 * k]
-            t1 += m * work[w + 3 * k + 1]
-            t2 += m * work[w + 3 * k + 2]
-            tz += m * work[z + k]
-        m00 += wi0 * t0
-        m01 += wi0 * t1
-        m02 += wi0 * t2
-        m11 += wi1 * t1
-        m12 += wi1 * t2
-        m22 += wi2 * t2
-        h0 += wi0 * tz
-        h1 += wi1 * tz
-        h2 += wi2 * tz
-    return m00, m01, m02, m11, m12, m22, h0, h1, h2
-
-
-@njit(f"int64({_VEC}, float64[:, ::1], {_VEC}, float64[:, ::1], {_VEC}, {_VEC})", cache=True)
-def project_kernel(work, M, nle, M_hat, h_hat, pose):
-    """Write M_hat (3, 3), h_hat (3,) and pose (3,) from `work` and Pinocchio's M and nle;
-    return OK, or BAD_INPUT when h_hat overflowed (rates too large)."""
-    m00, m01, m02, m11, m12, m22, h0, h1, h2 = _project(work, M, nle)
-    M_hat[0, 0], M_hat[0, 1], M_hat[0, 2] = m00, m01, m02
-    M_hat[1, 0], M_hat[1, 1], M_hat[1, 2] = m01, m11, m12
-    M_hat[2, 0], M_hat[2, 1], M_hat[2, 2] = m02, m12, m22
-    h_hat[0], h_hat[1], h_hat[2] = h0, h1, h2
-    pose[0], pose[1], pose[2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
-    if not (math.isfinite(h0) and math.isfinite(h1) and math.isfinite(h2)):
-        return BAD_INPUT
-    return OK
-
-
-@njit(f"int64({_VEC}, float64[:, ::1], {_VEC}, {_VEC}, {_VEC})", cache=True)
-def torque_kernel(work, M, nle, tau, pose):
-    """Write tau = M_hat a + h_hat [N m] (a from `assemble_law_kernel`) and the pose;
-    BAD_INPUT when tau overflowed (the caller's numpy law then raises)."""
-    m00, m01, m02, m11, m12, m22, h0, h1, h2 = _project(work, M, nle)
-    a0, a1, a2 = work[W_ACC], work[W_ACC + 1], work[W_ACC + 2]
-    tau[0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
-    tau[1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
-    tau[2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
-    pose[0], pose[1], pose[2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
-    for k in range(3):
-        if not math.isfinite(tau[k]):
-            return BAD_INPUT
-    return OK
-
-
 def entry_point(kernel):
     """The compiled function behind a numba dispatcher with one explicit signature.
 
@@ -513,7 +452,7 @@ def _limb_tree(work, dyn, i):
     return M_tt, M_tb, M_bb, nle_t, nle_b
 
 
-@njit(cache=True)
+@njit(f"void({_VEC}, {_VEC}, float64[:, ::1], {_VEC})", cache=True)
 def tree_terms_kernel(work, dyn, M, nle):
     """Write the closed-form tree M (9, 9) and nle (9,) at the q, v of `work` (tests)."""
     M[:, :] = 0.0
@@ -607,58 +546,28 @@ def _law_accel(law, gains, kp, kv, e, de, ddq, j):
     return ddq + kp * e + kv * de
 
 
-@njit(f"int64({', '.join([_VEC] * 7)}, int64, {_VEC})", cache=True)
-def assemble_law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, law, gains):
-    """`assemble_kernel`, then the commanded q'' [rad/s^2] of the law `law` (LAW_*, gains as
-    for `closed_loop_kernel`; CTC: ddq_d + kp (q_d - q_a) + kv (dq_d - dq_a)) into work, for
-    `torque_kernel`. BAD_INPUT for wrong sizes, an unknown law or non-finite references or
-    gains."""
-    if law != LAW_CTC and law != LAW_SMC and law != LAW_NN:
-        return BAD_INPUT
-    size = LAW_SIZE_SMC if law == LAW_SMC else (LAW_SIZE_NN if law == LAW_NN else LAW_SIZE_CTC)
-    if gains.shape[0] != size:
-        return BAD_INPUT
-    for k in range(size):
-        if not math.isfinite(gains[k]):
-            return BAD_INPUT
-    for vec in (q_d, dq_d, ddq_d):
-        if vec.shape[0] != 3:
-            return BAD_INPUT
-        for k in range(3):
-            if not math.isfinite(vec[k]):
-                return BAD_INPUT
-    status = assemble_kernel(work, q_active, dq_active, pose_guess)
-    if status != OK:
-        return status
-    for k in range(3):
-        work[W_ACC + k] = _law_accel(law, gains, gains[KP + k], gains[KV + k],
-                                      q_d[k] - q_active[k],
-                                      dq_d[k] - dq_active[k], ddq_d[k], k)
-    return OK
-
-
 @njit(cache=True)
 def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_ddq,
-                       disturbance, law, gains, settings, out_q, out_dq, out_tau, out_pose,
-                       out_gains):
-    """`rrr_pin.sim.simulate` with zero-order hold, compiled, for the law `law` (LAW_*).
+                       disturbance, law, gains, settings, start, stop, out_q, out_dq, out_tau,
+                       out_pose, out_gains):
+    """`rrr_pin.sim.simulate` with zero-order hold, compiled, for the law `law` (LAW_*), over
+    the control steps start..stop-1 of N = len(ref_q).
 
-    state: q0 (3), dq0 (3), plant pose (3), model pose (3); gains: the law vector
+    state: q (3) [rad], dq (3) [rad/s] at control step `start`, overwritten with the state at
+    step `stop` (so that consecutive calls continue the run bit for bit); the plant's and
+    the model's FK warm starts are the poses in work_p and work_m; gains: the law vector
     (`layout`); settings: dt [s] (RK4 step), substeps, torque limit [N m] (inf for none).
-    out_gains (N, 6) gets the kp, kv each tau was computed with; for LAW_NN gains[:6] ends
-    as the gains after the last update. Returns (status, k): OK and the number of control
-    steps, or the first failing step (the caller reruns the Python loop, which raises the
-    error).
+    out_gains (N, 6) gets the kp, kv each tau was computed with; for LAW_NN gains[:6] holds
+    the gains after the last update. Returns (status, k): OK and `stop`, or the first
+    failing step (DIVERGED: a non-finite torque or state; other statuses: the caller reruns
+    the Python loop, which raises the error).
     """
     n = ref_q.shape[0]
     dt, substeps, limit = settings[0], int(settings[1]), settings[2]
     q0, q1, q2, u0, u1, u2 = state[0], state[1], state[2], state[3], state[4], state[5]
     kp0, kp1, kp2 = gains[KP], gains[KP + 1], gains[KP + 2]
     kv0, kv1, kv2 = gains[KV], gains[KV + 1], gains[KV + 2]
-    for j in range(3):
-        work_p[W_Q + j] = state[6 + j]
-        work_m[W_Q + j] = state[9 + j]
-    for k in range(n):
+    for k in range(start, min(stop, n)):
         # controller: the model's terms at the measured state, warm-started FK, the law
         status = assemble(work_m, q0, q1, q2, u0, u1, u2,
                           work_m[W_Q], work_m[W_Q + 1], work_m[W_Q + 2])  # fmt: skip
@@ -726,7 +635,9 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
                                        u2 + dt * k3c, t0, t1, t2)  # fmt: skip
             v40, v41, v42 = u0 + dt * k3a, u1 + dt * k3b, u2 + dt * k3c
             if s1 != OK or s2 != OK or s3 != OK or s4 != OK:
-                return max(s1, s2, s3, s4), k
+                # a stage fed with non-finite rates or accelerations: the state blew up
+                fed = u0 + u1 + u2 + k1a + k1b + k1c + k2a + k2b + k2c + k3a + k3b + k3c
+                return (max(s1, s2, s3, s4) if math.isfinite(fed) else DIVERGED), k
             q0 += dt / 6 * (u0 + 2 * v20 + 2 * v30 + v40)
             q1 += dt / 6 * (u1 + 2 * v21 + 2 * v31 + v41)
             q2 += dt / 6 * (u2 + 2 * v22 + 2 * v32 + v42)
@@ -735,5 +646,120 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
             u2 += dt / 6 * (k1c + 2 * k2c + 2 * k3c + k4c)
         if not (math.isfinite(q0 + q1 + q2) and math.isfinite(u0 + u1 + u2)):
             return DIVERGED, k
-    return OK, n
+    state[0], state[1], state[2], state[3], state[4], state[5] = q0, q1, q2, u0, u1, u2
+    return OK, min(stop, n)
 
+
+
+# the fused calls of `terms.FastTerms`: one kernel per public call -------------------------
+_MAT = "float64[:, ::1]"
+
+
+@njit(cache=True, inline="always")
+def _finite3(v):
+    return v.shape[0] == 3 and math.isfinite(v[0]) and math.isfinite(v[1]) \
+        and math.isfinite(v[2])
+
+
+@njit(cache=True)
+def _assembled_terms(work, q_active, dq_active, pose_guess):
+    """Assemble at the caller's state and return (status, m00, m01, m02, m11, m12, m22, h0,
+    h1, h2) from the closed-form tree whose inertia vector `work` holds at W_DYN."""
+    status = assemble_kernel(work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    m00, m01, m02, m11, m12, m22, h0, h1, h2 = _reduced(work, work[W_DYN:W_DYN + _D_SIZE])
+    if not (math.isfinite(h0) and math.isfinite(h1) and math.isfinite(h2)):
+        status = BIAS_OVERFLOW
+    return status, m00, m01, m02, m11, m12, m22, h0, h1, h2
+
+
+@njit(f"int64({_VEC}, {_VEC}, {_VEC}, {_VEC}, {_MAT})", cache=True)
+def terms_kernel(work, q_active, dq_active, pose_guess, out):
+    """Write M_hat (rows 0-2 of `out` (5, 3)) [kg m^2], h_hat (row 3) [N m] and the assembled
+    pose (row 4) [m, m, rad]; return a status (BIAS_OVERFLOW: h_hat not finite)."""
+    if out.shape[0] != 5 or out.shape[1] != 3:
+        return BAD_INPUT
+    status, m00, m01, m02, m11, m12, m22, h0, h1, h2 = _assembled_terms(
+        work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status
+    out[0, 0], out[0, 1], out[0, 2] = m00, m01, m02
+    out[1, 0], out[1, 1], out[1, 2] = m01, m11, m12
+    out[2, 0], out[2, 1], out[2, 2] = m02, m12, m22
+    out[3, 0], out[3, 1], out[3, 2] = h0, h1, h2
+    out[4, 0], out[4, 1], out[4, 2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
+    return OK
+
+
+@njit(f"int64({_VEC}, {_VEC}, {_VEC}, {_VEC}, {_VEC}, {_VEC})", cache=True)
+def forward_dynamics_kernel(work, q_active, dq_active, tau, pose_guess, out):
+    """Write q'' = M_hat^-1 (tau - h_hat) [rad/s^2] into `out` (3,); OUTPUT_OVERFLOW when it
+    is not finite."""
+    if not _finite3(tau) or out.shape[0] != 3:
+        return BAD_INPUT
+    status, m00, m01, m02, m11, m12, m22, h0, h1, h2 = _assembled_terms(
+        work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status
+    a0, a1, a2, det = _solve3(m00, m01, m02, m01, m11, m12, m02, m12, m22,
+                              tau[0] - h0, tau[1] - h1, tau[2] - h2)  # fmt: skip
+    out[0], out[1], out[2] = a0, a1, a2
+    if det == 0.0 or not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
+        return OUTPUT_OVERFLOW
+    return OK
+
+
+@njit(f"int64({_VEC}, {_VEC}, {_VEC}, {_VEC}, {_VEC}, {_VEC})", cache=True)
+def inverse_dynamics_kernel(work, q_active, dq_active, ddq_active, pose_guess, out):
+    """Write tau = M_hat q'' + h_hat [N m] into `out` (3,); OUTPUT_OVERFLOW when it is not
+    finite."""
+    if not _finite3(ddq_active) or out.shape[0] != 3:
+        return BAD_INPUT
+    status, m00, m01, m02, m11, m12, m22, h0, h1, h2 = _assembled_terms(
+        work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status
+    a0, a1, a2 = ddq_active[0], ddq_active[1], ddq_active[2]
+    out[0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
+    out[1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
+    out[2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
+    if not (math.isfinite(out[0]) and math.isfinite(out[1]) and math.isfinite(out[2])):
+        return OUTPUT_OVERFLOW
+    return OK
+
+
+@njit(f"int64({', '.join([_VEC] * 7)}, int64, {_VEC}, {_MAT})", cache=True)
+def law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, law, gains, out):
+    """Write the torque of the law `law` (LAW_*, gains in the law vector of `layout`) at the
+    measured state into row 0 of `out` (2, 3) [N m] and the assembled pose into row 1.
+    BAD_INPUT for wrong sizes, an unknown law or non-finite references or gains;
+    OUTPUT_OVERFLOW when tau is not finite (the caller's numpy law then raises)."""
+    if law != LAW_CTC and law != LAW_SMC and law != LAW_NN:
+        return BAD_INPUT
+    size = LAW_SIZE_SMC if law == LAW_SMC else (LAW_SIZE_NN if law == LAW_NN else LAW_SIZE_CTC)
+    if gains.shape[0] != size or out.shape[0] != 2 or out.shape[1] != 3:
+        return BAD_INPUT
+    for k in range(size):
+        if not math.isfinite(gains[k]):
+            return BAD_INPUT
+    if not (_finite3(q_d) and _finite3(dq_d) and _finite3(ddq_d)):
+        return BAD_INPUT
+    status, m00, m01, m02, m11, m12, m22, h0, h1, h2 = _assembled_terms(
+        work, q_active, dq_active, pose_guess)
+    if status != OK:
+        return status
+    a0 = _law_accel(law, gains, gains[KP], gains[KV], q_d[0] - q_active[0],
+                    dq_d[0] - dq_active[0], ddq_d[0], 0)
+    a1 = _law_accel(law, gains, gains[KP + 1], gains[KV + 1], q_d[1] - q_active[1],
+                    dq_d[1] - dq_active[1], ddq_d[1], 1)
+    a2 = _law_accel(law, gains, gains[KP + 2], gains[KV + 2], q_d[2] - q_active[2],
+                    dq_d[2] - dq_active[2], ddq_d[2], 2)
+    out[0, 0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
+    out[0, 1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
+    out[0, 2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
+    out[1, 0], out[1, 1], out[1, 2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
+    if not (math.isfinite(out[0, 0]) and math.isfinite(out[0, 1])
+            and math.isfinite(out[0, 2])):
+        return OUTPUT_OVERFLOW
+    return OK

@@ -14,7 +14,7 @@ from ..errors import InvalidInput, InvalidType, RrrPinError, SingularConfigurati
 from . import kinematics
 from .assembly import AssemblyModes, assembly_modes
 from .closure import ClosureSystem
-from .dynamics import ReducedDynamics
+from .dynamics import ReducedDynamics, tree_mass_matrix
 from .params import RobotParams, profile
 from .urdf import read_closures, urdf_string
 from .working_modes import WorkingModes, working_modes
@@ -105,16 +105,19 @@ class Robot:
 
     @property
     def fast_path(self):
-        """The compiled fast path (`rrr_pin.fast.terms.FastTerms`: `terms`,
+        """The compiled fast path (`rrr_pin.fast.terms.FastTerms`: `terms`, the dynamics,
         `forward_kinematics`, `control_law`, `work`), built on first use; None when numba is
-        missing or the model does not fit the kernels (another joint order)."""
+        missing, the model does not fit the kernels (another joint order) or the kernels'
+        closed-form tree differs from Pinocchio's (`tree_matches_pinocchio`)."""
         if self._fast is None:
             try:
                 from ..fast.terms import FastTerms
 
-                self._fast = FastTerms(self)
+                fast = FastTerms(self)
             except (ImportError, RrrPinError):
-                self._fast = False
+                fast = None
+            self._fast = fast if fast is not None and tree_matches_pinocchio(self, fast) \
+                else False
         return self._fast or None
 
     def configuration(self, q_active, pose=None, reference=False) -> np.ndarray:
@@ -210,21 +213,21 @@ class Robot:
         Raises:
             SingularConfiguration: at or near a parallel singularity.
         """
-        fast = None if reference else self.fast_path
-        if fast is not None:
-            # the fast path raises InvalidInput itself when h_hat overflows (huge rates)
-            return fast.terms(q_active, dq_active, pose)
+        if not reference:
+            fast = self._fast if self._fast is not None else self.fast_path
+            if fast:  # it raises InvalidInput itself when h_hat overflows (huge rates)
+                return fast.terms(q_active, dq_active, pose)
         q, dq_active = self._state(q_active, dq_active, pose, reference=True)
         M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
         return M_hat, h_hat, self.pose_of(q)
 
-    def mass_matrix(self, q_active, pose=None) -> np.ndarray:
-        """Return M_hat = W^T M W (3, 3) [kg m^2]."""
-        return self.terms(q_active, np.zeros(3), pose)[0]
+    def mass_matrix(self, q_active, pose=None, reference=False) -> np.ndarray:
+        """Return M_hat = W^T M W (3, 3) [kg m^2] (`reference` as for `terms`)."""
+        return self.terms(q_active, np.zeros(3), pose, reference)[0]
 
-    def bias(self, q_active, dq_active, pose=None) -> np.ndarray:
-        """Return h_hat = C_hat dq_active + N_hat (3,) [N m]."""
-        return self.terms(q_active, dq_active, pose)[1]
+    def bias(self, q_active, dq_active, pose=None, reference=False) -> np.ndarray:
+        """Return h_hat = C_hat dq_active + N_hat (3,) [N m] (`reference` as for `terms`)."""
+        return self.terms(q_active, dq_active, pose, reference)[1]
 
     def coriolis_matrix(self, q_active, dq_active, pose=None) -> np.ndarray:
         """Return C_hat (3, 3) [N m s], with M_hat-dot - 2 C_hat skew-symmetric.
@@ -243,17 +246,30 @@ class Robot:
         """
         return self.dynamics.gravity(self._state(q_active, np.zeros(3), pose)[0])
 
-    def forward_dynamics(self, q_active, dq_active, tau, pose=None) -> np.ndarray:
-        """Return ddq_active (3,) [rad/s^2] under actuator torques `tau` [N m]."""
-        M_hat, h_hat, _ = self.terms(q_active, dq_active, pose)
+    def forward_dynamics(self, q_active, dq_active, tau, pose=None,
+                         reference=False) -> np.ndarray:
+        """Return ddq_active (3,) [rad/s^2] under actuator torques `tau` [N m].
+
+        The fast path solves M_hat q'' = tau - h_hat inside its kernel (Cramer's rule);
+        `reference=True` runs `terms(reference=True)` and `np.linalg.solve`.
+        """
+        fast = None if reference else self.fast_path
+        if fast is not None:
+            return fast.forward_dynamics(q_active, dq_active, tau, pose)
+        M_hat, h_hat, _ = self.terms(q_active, dq_active, pose, reference=True)
         ddq_active = np.linalg.solve(M_hat, as_vector("tau", tau, 3) - h_hat)
         if not np.isfinite(ddq_active.sum()):
             raise InvalidInput("tau", tau, "torques small enough for finite accelerations")
         return ddq_active
 
-    def inverse_dynamics(self, q_active, dq_active, ddq_active, pose=None) -> np.ndarray:
-        """Return the actuator torques (3,) [N m] that produce `ddq_active` [rad/s^2]."""
-        M_hat, h_hat, _ = self.terms(q_active, dq_active, pose)
+    def inverse_dynamics(self, q_active, dq_active, ddq_active, pose=None,
+                         reference=False) -> np.ndarray:
+        """Return the actuator torques (3,) [N m] that produce `ddq_active` [rad/s^2]
+        (`reference` as for `forward_dynamics`)."""
+        fast = None if reference else self.fast_path
+        if fast is not None:
+            return fast.inverse_dynamics(q_active, dq_active, ddq_active, pose)
+        M_hat, h_hat, _ = self.terms(q_active, dq_active, pose, reference=True)
         tau = M_hat @ as_vector("ddq_active", ddq_active, 3) + h_hat
         if not np.isfinite(tau.sum()):
             raise InvalidInput("ddq_active", ddq_active, "accelerations small enough for finite "
@@ -269,6 +285,32 @@ class Robot:
         if not np.isfinite(energy):
             raise InvalidInput("dq_active", dq_active, "rates small enough for a finite energy")
         return energy
+
+
+def tree_matches_pinocchio(robot, fast, samples: int = 4, rel: float = 1e-12) -> bool:
+    """True when the closed-form tree M and nle of `fast` (a `FastTerms` of `robot`) equal
+    Pinocchio's CRBA (`dynamics.tree_mass_matrix`) and `pin.nonLinearEffects`, with the
+    model's gravity, at `samples` assembled states near the nominal pose (relative `rel`)."""
+    data = robot.model.createData()
+    rng = np.random.default_rng(0)
+    pose = np.array(robot.params.nominal_pose, dtype=float)
+    for _ in range(samples):
+        try:
+            q_active = robot.inverse_kinematics(pose)
+        except RrrPinError:
+            return False
+        tree = fast.tree_terms(q_active, rng.uniform(-2, 2, 3), pose)
+        if tree is None:
+            return False
+        q, v, M_tree, nle_tree = tree
+        M = tree_mass_matrix(robot.model, data, q)
+        nle = pin.nonLinearEffects(robot.model, data, q, v)
+        if np.abs(M - M_tree).max() > rel * np.abs(M).max():
+            return False
+        if np.abs(nle - nle_tree).max() > rel * max(np.abs(nle).max(), 1e-300) + 1e-15:
+            return False
+        pose = pose + rng.uniform(-0.005, 0.005, 3)
+    return True
 
 
 def fast_terms_of(robot):

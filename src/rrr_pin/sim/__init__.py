@@ -1,5 +1,6 @@
 """Closed-loop simulation: trajectories, disturbances, the simulator, results, metrics."""
 
+from .batch import BatchResult, simulate_batch
 from .disturbance import (
     DISTURBANCES,
     ConstantDisturbance,
@@ -12,6 +13,7 @@ from .simulation import CompiledLoopUnavailable, simulate
 from .trajectory import circle, line
 
 __all__ = [
+    "BatchResult",
     "DISTURBANCES",
     "CompiledLoopUnavailable",
     "TRAJECTORIES",
@@ -24,4 +26,5 @@ __all__ = [
     "circle",
     "line",
     "simulate",
+    "simulate_batch",
 ]

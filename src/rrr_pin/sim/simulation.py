@@ -29,7 +29,7 @@ from ..errors import (
     SingularConfiguration,
     as_vector,
 )
-from ..fast.kernels import OK
+from ..fast.kernels import DIVERGED, OK
 from ..fast.loop import closed_loop, loop_ready
 from ..model.robot import fast_terms_of
 from .result import SimulationError, SimulationResult
@@ -77,7 +77,8 @@ def compiled_loop_unavailable(plant, controller, zero_order_hold=True) -> str | 
 
 def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.0,
              substeps=1, disturbance=None, seed=0, initial_error=0.0, zero_order_hold=True,
-             torque_limit=None, compiled=None, progress=None) -> SimulationResult:
+             torque_limit=None, compiled=None, progress=None,
+             time_steps=True) -> SimulationResult:
     """Run `controller` on `plant` along `trajectory` and return the sampled result.
 
     Args:
@@ -96,7 +97,10 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         compiled: None runs the compiled loop when it can serve (our own laws, zero-order
             hold, plain Robots), True requires it (`CompiledLoopUnavailable` says why not),
             False runs the Python loop.
-        progress: optional callable(fraction) called about 20 times.
+        progress: optional callable(fraction) called about 20 times (the compiled loop:
+            after each chunk of steps, a few times a second).
+        time_steps: after a compiled run, time `controller.compute` at up to `TIMED_STEPS`
+            recorded states for `step_time` (False: step_time is all NaN; sweeps skip it).
 
     Raises:
         NotAController: `controller` lacks a member of the protocol (the message names it).
@@ -116,10 +120,11 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     run = _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
                    initial_error, torque_limit)
     controller.reset(run.pose0)
-    logs = _compiled_loop(plant, controller, run) if reason is None else None
+    logs = _compiled_loop(plant, controller, run, progress) if reason is None else None
     ran_compiled = logs is not None
     if ran_compiled:
-        logs["step_time"] = _time_compiled_steps(controller, logs, run.ref)
+        logs["step_time"] = (_time_compiled_steps(controller, logs, run.ref) if time_steps
+                             else np.full(len(run.ref.time), np.nan))
     else:
         logs = _python_loop(plant, controller, run, zero_order_hold, trajectory, progress)
     if progress is not None:
@@ -173,16 +178,20 @@ def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, s
                 torque_limit)
 
 
-def _compiled_loop(plant, controller, run: _Run) -> dict | None:
-    """The compiled loop's logs, or None when it stopped early (the Python loop then runs
-    and raises the error with its time). Leaves the controller as the Python loop does."""
+def _compiled_loop(plant, controller, run: _Run, progress=None) -> dict | None:
+    """The compiled loop's logs, or None when it stopped early on a status the Python loop
+    reports (it then runs and raises the error with its time). A diverged state or torque
+    raises `SimulationError("diverged")` here, with the time of its control step. Leaves
+    the controller as the Python loop does."""
     law_vector = controller.law_vector_for(run.dt_control)
     state = np.concatenate([run.q0, run.dq0, run.pose0, controller.pose])
-    model = controller.model
-    status, logs, model_pose = closed_loop(
-        plant, fast_terms_of(plant), model, fast_terms_of(model), controller.compiled_law,
+    status, k, logs, model_pose = closed_loop(
+        fast_terms_of(plant), fast_terms_of(controller.model), controller.compiled_law,
         law_vector, run.ref, state, run.disturbance, run.dt_control / run.substeps,
-        run.substeps, run.torque_limit)
+        run.substeps, run.torque_limit, progress)
+    if status == DIVERGED:
+        raise SimulationError("the state diverged (non-finite torque or state)",
+                              float(run.ref.time[k]), "diverged")
     if status != OK:
         return None
     controller.adopt_compiled_state(law_vector, model_pose)

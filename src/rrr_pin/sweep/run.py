@@ -68,9 +68,65 @@ def _status(exc) -> str:
                                             else "error")
 
 
-def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit) -> dict:
-    """Simulate one scenario dict and return its row (`SCHEMA` columns)."""
-    from ..sim.scenario import Scenario, run
+_ROBOTS: dict = {}
+"""This process's `Robot`s by (profile, model error): a worker builds each plant and model
+once (URDF -> Pinocchio -> geometry costs ~7 ms), not twice a rollout."""
+
+
+def cached_robot(profile_name: str, model_error: float = 0.0):
+    """Return the process's `Robot` of `profile_name` with masses and inertias x
+    (1 + model_error), built on first use (robots hold no state between calls)."""
+    from ..model.params import profile
+    from ..model.robot import Robot
+
+    key = (profile_name, float(model_error))
+    if key not in _ROBOTS:
+        params = profile(profile_name)
+        _ROBOTS[key] = Robot(params if model_error == 0 else
+                             params.with_inertia_error(model_error))
+    return _ROBOTS[key]
+
+
+def _simulate_scenario(spec, cache: bool, time_steps: bool) -> dict:
+    """The metrics of one `Scenario`, its robots from the process cache when `cache`."""
+    from ..sim.disturbance import DISTURBANCES
+    from ..sim.metrics import metrics
+    from ..sim.scenario import TRAJECTORIES, build
+    from ..sim.simulation import simulate
+
+    if not cache:
+        plant, controller, trajectory = build(spec)
+    else:
+        plant = cached_robot(spec.profile, spec.model_error)
+        controller = _controller(spec, cached_robot(spec.profile))
+        trajectory = TRAJECTORIES[spec.trajectory]()
+    result = simulate(plant, controller, trajectory, duration=spec.duration,
+                      control_rate=spec.control_rate, substeps=spec.substeps,
+                      disturbance=DISTURBANCES[spec.disturbance], seed=spec.seed,
+                      initial_error=spec.initial_error, torque_limit=spec.torque_limit,
+                      time_steps=time_steps)
+    return metrics(result, scenario=spec.label)
+
+
+def _controller(spec, model):
+    from ..control import CONTROLLERS
+    from ..errors import InvalidType
+
+    try:
+        return CONTROLLERS[spec.controller](model, **spec.gains)
+    except TypeError as exc:  # an argument the controller does not take
+        raise InvalidType(f"scenario.gains for {spec.controller!r}", spec.gains,
+                          f"arguments the controller takes ({exc})") from None
+
+
+def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit, *,
+                cache: bool = True, time_steps: bool = False) -> dict:
+    """Simulate one scenario dict and return its row (`SCHEMA` columns).
+
+    `cache` takes the robots from this process's cache (`cached_robot`); `time_steps`
+    re-times the controller after a compiled run (the step-time columns are null without).
+    """
+    from ..sim.scenario import Scenario
 
     spec = Scenario(**{**scenario, "torque_limit": torque_limit})
     row = {"key": key, "index": index, "variant": variant, "gains": json.dumps(spec.gains,
@@ -80,7 +136,7 @@ def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit
                                          "control_rate", "substeps")})
     started = time.perf_counter()
     try:
-        _, values = run(spec)
+        values = _simulate_scenario(spec, cache, time_steps)
     except (RrrPinError, np.linalg.LinAlgError) as exc:
         row.update(ok=False, status=_status(exc), error_type=type(exc).__name__,
                    reason=str(exc), failure_time_s=getattr(exc, "time", None))
