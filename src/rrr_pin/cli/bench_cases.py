@@ -93,8 +93,8 @@ def _pinocchio_cases(robot: Robot) -> dict:
             q_active, dq_active, tau3, pose),
         "Robot.inverse_dynamics: fast": lambda: robot.inverse_dynamics(
             q_active, dq_active, tau3, pose),
-        "Robot.mass_matrix + Robot.bias: fast": lambda: (
-            robot.mass_matrix(q_active, pose), robot.bias(q_active, dq_active, pose)),
+        "Robot.mass_matrix: fast": lambda: robot.mass_matrix(q_active, pose),
+        "Robot.bias: fast": lambda: robot.bias(q_active, dq_active, pose),
     }
 
 
@@ -149,7 +149,8 @@ def control_cases(robot: Robot) -> tuple[dict, dict]:
              "Robot.terms: fast, pose assembled": "<= 0.5x",
              "Robot.forward_dynamics: fast": "<= 0.6x",
              "Robot.inverse_dynamics: fast": "<= 0.6x",
-             "Robot.mass_matrix + Robot.bias: fast": "<= 0.6x each",
+             "Robot.mass_matrix: fast": "<= 0.6x",
+             "Robot.bias: fast": "<= 0.6x",
              "CTC step: ComputedTorque.compute along the circle": "<= 0.6x",
              "HybridSlidingMode step: compute (fused compiled law)": "<= 0.6x",
              "NeuralGainTuning step: compute (fused compiled law)": "<= 0.6x"}
