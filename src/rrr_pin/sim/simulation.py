@@ -15,7 +15,8 @@ when it can serve.
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, fields
 from numbers import Integral
 
 import numpy as np
@@ -151,6 +152,33 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     )
 
 
+REFERENCE_CACHE_SIZE = 32
+"""Sampled references kept per process (`sampled_reference`)."""
+
+_references: OrderedDict = OrderedDict()
+
+
+def sampled_reference(plant, trajectory, times, control_rate) -> Reference:
+    """Return `trajectory.sample(plant, trajectory, times)`, from a small per-process cache
+    keyed on (plant parameters, trajectory, duration, rate) when both are hashable (frozen
+    dataclasses: the built-in trajectories and `RobotParams`); each call gets fresh copies.
+    Sweeps and Monte Carlo studies sample the same reference for every rollout."""
+    try:
+        key = (plant.params, trajectory, len(times), float(times[-1]), float(control_rate))
+        hash(key)
+    except TypeError:  # a path holding arrays or callables with state: sample every time
+        return sample(plant, trajectory, times)
+    cached = _references.get(key)
+    if cached is None:
+        cached = sample(plant, trajectory, times)
+        _references[key] = cached
+        if len(_references) > REFERENCE_CACHE_SIZE:
+            _references.popitem(last=False)
+    else:
+        _references.move_to_end(key)
+    return Reference(*(np.array(getattr(cached, f.name)) for f in fields(Reference)))
+
+
 def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
              initial_error, torque_limit) -> _Run:
     """Validate the run's settings and build what both loops share."""
@@ -162,7 +190,7 @@ def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, s
         raise InvalidInput("torque_limit", torque_limit, "None or a positive torque [N m]")
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InvalidInput("seed", seed, "an integer >= 0")
-    ref = sample(plant, trajectory, times)
+    ref = sampled_reference(plant, trajectory, times, control_rate)
     initial = as_vector("initial_error", np.full(3, initial_error) if np.ndim(initial_error) == 0
                         else initial_error, 3)
     d_seq = (np.zeros((len(times), 3)) if disturbance is None
