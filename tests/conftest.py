@@ -10,6 +10,7 @@ reason and the install hint; with RRR_PIN_REQUIRE_ALL=1 (set by .ci/run) the ski
 failure instead, so CI can never pass by skipping.
 """
 
+import ctypes.util
 import importlib.util
 import os
 import shutil
@@ -41,6 +42,8 @@ COMPONENTS = {
     "playwright": (_module("playwright"), "pip install -e '.[dev]'"),
     "mujoco": (_module("mujoco"), "pip install -e '.[dev]'"),
     "avr-toolchain": (_avr_toolchain, f"apt-get install {AVR_APT}"),
+    "egl": (lambda: ctypes.util.find_library("EGL") is not None,
+            "apt-get install libegl1 (MuJoCo's offscreen rendering)"),
     "linux-proc": (lambda: Path("/proc/self/task").exists() and Path("/proc/net/tcp").exists(),
                    "run on Linux (it reads /proc)"),
 }

@@ -291,7 +291,7 @@ def test_pinocchio_mjcf_closures_give_our_dynamics(paper_robot, mjcf_file):
     assert (len(point_anchors), len(frame_anchors)) == (3, 0)
     _, by_kind, _, visual = pin.buildModelsAndConstraintsFromMJCF(str(mjcf_file))
     assert len(by_kind["point_anchor_constraint_models"]) == 3
-    assert len(visual.geometryObjects) == 10
+    assert len(visual.geometryObjects) == 11  # the URDF's 10 shapes and the floor
     data = model.createData()
     datas = pin.StdVec_RigidConstraintData()
     for c in constraints:
@@ -318,7 +318,9 @@ def test_pinocchio_mjcf_parser_reads_only_the_first_top_level_body(tmp_path):
     text = mjcf_string(profile("paper"))
     split = re.sub(r'    <body name="base">\n.*?\n(      <body name="active_1")', r"\1",
                    text, count=1, flags=re.S)
-    split = split.replace("    </body>\n  </worldbody>", "  </worldbody>")
+    split = split.replace("    </body>\n    <light", "    <light")
+    # Pinocchio also reads the keyframe, which is sized for the whole tree
+    split = re.sub(r"  <keyframe>.*?</keyframe>\n", "", split, flags=re.S)
     assert split != text
     assert mujoco.MjModel.from_xml_string(split).njnt == 9  # MuJoCo reads all of it
     path = tmp_path / "split.xml"

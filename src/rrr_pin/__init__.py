@@ -6,6 +6,8 @@
 array([ 0.2379,  1.7597, -2.4789])
 """
 
+from importlib import metadata as _metadata
+
 from .errors import (
     ForwardKinematicsError,
     GainOverflow,
@@ -17,6 +19,7 @@ from .errors import (
 )
 from .model.params import LinkParams, PlatformParams, RobotParams, profile
 from .model.robot import Robot
+from .model.robot_data import home_configuration, load, mjcf_path, urdf_path
 
 __all__ = [
     "ForwardKinematicsError",
@@ -30,6 +33,13 @@ __all__ = [
     "RrrPinError",
     "SingularConfiguration",
     "UnreachablePose",
+    "home_configuration",
+    "load",
+    "mjcf_path",
     "profile",
+    "urdf_path",
 ]
-__version__ = "0.1.0"
+try:
+    __version__ = _metadata.version("rrr_pin")
+except _metadata.PackageNotFoundError:  # a source tree on PYTHONPATH, not installed
+    __version__ = "0.1.0"

@@ -6,8 +6,8 @@ names, and the three loop closures written as MuJoCo equality constraints betwee
     <connect name="closure_1" site1="tip_1" site2="vertex_1"/>
 
 Site pairs are used rather than ``body1``/``anchor`` because MuJoCo computes the second
-point of a body-anchor connect from the configuration ``qpos0`` (all zeros here, where the
-loops are open); two sites are exact in every configuration. MuJoCo's own URDF import cannot
+point of a body-anchor connect from the configuration ``qpos0``; two sites are exact in every
+configuration. MuJoCo's own URDF import cannot
 do this: it merges the fixed-joint frames ``tip_i`` and ``vertex_i`` into their parents, so
 nothing is left to connect.
 
@@ -37,6 +37,7 @@ from pathlib import Path
 from ..conventions import PLATFORM_VERTEX_ANGLES
 from ..errors import InvalidInput, InvalidType, RrrPinError
 from ..model.params import RobotParams
+from ..model.robot_data import home_joint_values
 from ..model.urdf import LINK_THICKNESS, LINK_WIDTH, MATERIAL_RGBA, principal_inertia
 
 EQUALITY_SOLREF = (0.002, 1.0)
@@ -52,6 +53,18 @@ MJCF_FILLER_INERTIA = 1e-12
 """Inertia of those bodies [kg m^2]; they do not rotate, so it has no effect."""
 MJCF_RANGES = {"length": (1e-3, 1e3), "mass": (1e-5, 1e6), "inertia_z": (1e-12, 1e6)}
 """Ranges [m], [kg], [kg m^2] of the parameters that MuJoCo simulates reliably."""
+
+FLOOR_RGBA = "0.92 0.92 0.9 1"
+"""Colour of the floor plane drawn under the mechanism (red green blue alpha)."""
+
+TOP_CAMERA_HEIGHT = 1.6
+"""Height of the ``top`` camera above the base, in base sides [-]."""
+TOP_CAMERA_FOVY = 45.0
+"""Vertical field of view of the ``top`` camera [deg] (MuJoCo's unit for fovy)."""
+
+MUJOCO_JOINT_ORDER = ("theta_1", "beta_1", "theta_2", "beta_2", "theta_3", "beta_3",
+                      "platform_x", "platform_y", "platform_phi")
+"""The joints in MuJoCo's qpos order (depth first through the bodies)."""
 
 ACTIVE_JOINTS = ("theta_1", "theta_2", "theta_3")
 """Names of the actuated joints, in the order of q_active."""
@@ -88,17 +101,19 @@ def _link_geom(kind: str, length: float, z: float) -> str:
     )
 
 
-def _limb(i: int, params: RobotParams, anchor_xy, indent: str) -> list[str]:
+def _limb(i: int, params: RobotParams, anchor_xy, home: dict, indent: str) -> list[str]:
     l1, l2, t = params.active.length, params.distal.length, LINK_THICKNESS
     a, d = params.active, params.distal
+    theta, beta = home[f"theta_{i}"], home[f"beta_{i}"]
     n = "\n"
     return [
-        f'{indent}<body name="active_{i}" pos="{_v(anchor_xy[0], anchor_xy[1], 0)}">{n}',
-        f'{indent}  <joint name="theta_{i}" type="hinge" axis="0 0 1"/>{n}',
+        f'{indent}<body name="active_{i}" pos="{_v(anchor_xy[0], anchor_xy[1], 0)}" '
+        f'euler="{_v(0, 0, theta)}">{n}',
+        f'{indent}  <joint name="theta_{i}" type="hinge" axis="0 0 1" ref="{_v(theta)}"/>{n}',
         f"{indent}  {_inertial(a.mass, a.inertia_z, l1 / 2)}{n}",
         f"{indent}  {_link_geom('active', l1, 0.0)}{n}",
-        f'{indent}  <body name="distal_{i}" pos="{_v(l1, 0, 0)}">{n}',
-        f'{indent}    <joint name="beta_{i}" type="hinge" axis="0 0 1"/>{n}',
+        f'{indent}  <body name="distal_{i}" pos="{_v(l1, 0, 0)}" euler="{_v(0, 0, beta)}">{n}',
+        f'{indent}    <joint name="beta_{i}" type="hinge" axis="0 0 1" ref="{_v(beta)}"/>{n}',
         f"{indent}    {_inertial(d.mass, d.inertia_z, l2 / 2)}{n}",
         f"{indent}    {_link_geom('distal', l2, t)}{n}",
         f'{indent}    <site name="tip_{i}" pos="{_v(l2, 0, 0)}" size="0.004"/>{n}',
@@ -121,6 +136,10 @@ def _check_ranges(params: RobotParams, bodies) -> None:
 def mjcf_string(params: RobotParams) -> str:
     """Return the MJCF text (MuJoCo XML) of the manipulator of `params`, loops closed.
 
+    The default state ``qpos0`` and the keyframe ``home`` are the assembled nominal pose
+    (`rrr_pin.model.robot_data.home_joint_values`); a joint's value keeps our meaning (the
+    absolute angle theta_i, the elbow angle beta_i, the platform pose) in every state.
+
     Raises:
         InvalidType: `params` is not a `RobotParams`.
         InvalidInput: a length, mass or inertia outside MJCF_RANGES.
@@ -129,11 +148,36 @@ def mjcf_string(params: RobotParams) -> str:
         raise InvalidType("params", params, "a RobotParams")
     bodies = (params.active, params.distal, params.platform)
     _check_ranges(params, bodies)
+    home = home_joint_values(params)
     filler_mass = MJCF_FILLER_FRACTION * min(b.mass for b in bodies)
     filler = (f'<inertial pos="0 0 0" mass="{_v(filler_mass)}" '
               f'diaginertia="{_v(*[MJCF_FILLER_INERTIA] * 3)}"/>')
+    out = _header(params, filler)
+    for ax, ay in params.base_joints:
+        out.append(
+            f'      <geom type="cylinder" size="{_v(LINK_WIDTH, LINK_THICKNESS / 2)}" '
+            f'pos="{_v(ax, ay, -LINK_THICKNESS)}" material="base" mass="0"/>\n'
+        )
+    for i, anchor in enumerate(params.base_joints, start=1):
+        out += _limb(i, params, anchor, home, "      ")
+    out += _platform(params.platform, filler, home)
+    out += ["    </body>\n", *_scenery(params), "  </worldbody>\n", "  <equality>\n"]
+    out += [
+        f'    <connect name="closure_{i}" site1="tip_{i}" site2="vertex_{i}"/>\n'
+        for i in (1, 2, 3)
+    ]
+    out += ["  </equality>\n", "  <actuator>\n"]
+    out += [f'    <motor name="{j}" joint="{j}" gear="1"/>\n' for j in ACTIVE_JOINTS]
+    out += ["  </actuator>\n", "  <keyframe>\n",
+            f'    <key name="home" qpos="{_v(*(home[j] for j in MUJOCO_JOINT_ORDER))}"/>\n',
+            "  </keyframe>\n", "</mujoco>\n"]
+    return "".join(out)
+
+
+def _header(params: RobotParams, filler: str) -> list[str]:
+    """The lines from the XML comment to the opening of the ``base`` body (inertial `filler`)."""
     solref, solimp = _v(*EQUALITY_SOLREF), _v(*EQUALITY_SOLIMP)
-    out = [
+    return [
         f"<!-- 3-RRR planar parallel manipulator, profile {params.name!r}; generated by "
         "rrr_pin.interop.mjcf from its parameters: do not edit. -->\n",
         f'<mujoco model="rrr_{params.name}">\n',
@@ -147,45 +191,56 @@ def mjcf_string(params: RobotParams) -> str:
         "  </default>\n",
         "  <asset>\n",
         *[f'    <material name="{kind}" rgba="{rgba}"/>\n' for kind, rgba in MATERIAL_RGBA.items()],
+        f'    <material name="floor" rgba="{FLOOR_RGBA}"/>\n',
+        f'    <mesh name="platform_triangle" vertex="{_v(*_prism(params.platform))}"/>\n',
         "  </asset>\n",
         "  <worldbody>\n",
         '    <body name="base">\n',
         f"      {filler}\n",
     ]
-    for ax, ay in params.base_joints:
-        out.append(
-            f'      <geom type="cylinder" size="{_v(LINK_WIDTH, LINK_THICKNESS / 2)}" '
-            f'pos="{_v(ax, ay, -LINK_THICKNESS)}" material="base" mass="0"/>\n'
-        )
-    for i, anchor in enumerate(params.base_joints, start=1):
-        out += _limb(i, params, anchor, "      ")
-    out += _platform(params.platform, filler)
-    out += ["    </body>\n  </worldbody>\n", "  <equality>\n"]
-    out += [
-        f'    <connect name="closure_{i}" site1="tip_{i}" site2="vertex_{i}"/>\n'
-        for i in (1, 2, 3)
+
+
+def _prism(p) -> list[float]:
+    """Vertices of the platform triangle B1 B2 B3 as a thin prism (MuJoCo meshes need a
+    volume), in the platform frame [m]."""
+    out = []
+    for z in (LINK_THICKNESS, 2 * LINK_THICKNESS):
+        for a in PLATFORM_VERTEX_ANGLES:
+            out += [p.circumradius * math.cos(a), p.circumradius * math.sin(a), z]
+    return out
+
+
+def _scenery(params: RobotParams) -> list[str]:
+    """A light above the base centroid, a floor under the mechanism (no mass, no contact) and
+    the camera ``top``: looking down -Z at the base centroid, image right = +X, up = +Y."""
+    cx, cy = (sum(c) / 3 for c in zip(*params.base_joints, strict=True))
+    size = 1.5 * params.base_side
+    return [
+        f'    <camera name="top" pos="{_v(cx, cy, TOP_CAMERA_HEIGHT * params.base_side)}" '
+        f'xyaxes="1 0 0 0 1 0" fovy="{_v(TOP_CAMERA_FOVY)}"/>\n',
+        f'    <light name="top" pos="{_v(cx, cy, 2 * params.base_side)}" dir="0 0 -1" '
+        'directional="true"/>\n',
+        f'    <geom name="floor" type="plane" size="{_v(size, size, 0.01)}" '
+        f'pos="{_v(cx, cy, -2 * LINK_THICKNESS)}" material="floor"/>\n',
     ]
-    out += ["  </equality>\n", "  <actuator>\n"]
-    out += [f'    <motor name="{j}" joint="{j}" gear="1"/>\n' for j in ACTIVE_JOINTS]
-    out += ["  </actuator>\n", "</mujoco>\n"]
-    return "".join(out)
 
 
-def _platform(p, filler: str) -> list[str]:
+def _platform(p, filler: str, home: dict) -> list[str]:
     """The bodies of the planar chain (platform_x, platform_y, platform_phi) and the platform
-    `p` (a `PlatformParams`) with its vertex sites; `filler` is the intermediates' inertial."""
+    `p` (a `PlatformParams`) with its vertex sites; `filler` is the intermediates' inertial,
+    `home` the joint values of qpos0."""
+    x, y, phi = home["platform_x"], home["platform_y"], home["platform_phi"]
     out = [
-        '      <body name="platform_x_link">\n',
-        '        <joint name="platform_x" type="slide" axis="1 0 0"/>\n',
+        f'      <body name="platform_x_link" pos="{_v(x, 0, 0)}">\n',
+        f'        <joint name="platform_x" type="slide" axis="1 0 0" ref="{_v(x)}"/>\n',
         f"        {filler}\n",
-        '        <body name="platform_y_link">\n',
-        '          <joint name="platform_y" type="slide" axis="0 1 0"/>\n',
+        f'        <body name="platform_y_link" pos="{_v(0, y, 0)}">\n',
+        f'          <joint name="platform_y" type="slide" axis="0 1 0" ref="{_v(y)}"/>\n',
         f"          {filler}\n",
-        '          <body name="platform">\n',
-        '            <joint name="platform_phi" type="hinge" axis="0 0 1"/>\n',
+        f'          <body name="platform" euler="{_v(0, 0, phi)}">\n',
+        f'            <joint name="platform_phi" type="hinge" axis="0 0 1" ref="{_v(phi)}"/>\n',
         f"            {_inertial(p.mass, p.inertia_z, 0.0)}\n",
-        f'            <geom type="cylinder" size="{_v(p.circumradius / 2, LINK_THICKNESS / 2)}" '
-        f'pos="{_v(0, 0, 2 * LINK_THICKNESS)}" material="platform" mass="0"/>\n',
+        '            <geom type="mesh" mesh="platform_triangle" material="platform" mass="0"/>\n',
     ]
     for i, a in enumerate(PLATFORM_VERTEX_ANGLES, start=1):
         xyz = _v(p.circumradius * math.cos(a), p.circumradius * math.sin(a), 0)

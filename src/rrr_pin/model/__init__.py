@@ -5,6 +5,7 @@ from .dynamics import ReducedDynamics
 from .kinematics import SingularityMeasure
 from .params import PROFILES, LinkParams, PlatformParams, RobotParams, profile
 from .robot import Robot
+from .robot_data import RobotData, home_configuration, load, mjcf_path, urdf_path
 from .urdf import LoopClosure, read_closures, urdf_string
 
 __all__ = [
@@ -15,9 +16,14 @@ __all__ = [
     "PlatformParams",
     "ReducedDynamics",
     "Robot",
+    "RobotData",
     "RobotParams",
     "SingularityMeasure",
+    "home_configuration",
+    "load",
+    "mjcf_path",
     "profile",
     "read_closures",
+    "urdf_path",
     "urdf_string",
 ]

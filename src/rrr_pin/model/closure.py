@@ -28,6 +28,10 @@ MIN_INVERSE_CONDITION = 1e-10
 """J_d whose inverse condition number (sigma_min / sigma_max) is below this is treated as
 singular: W would be numerical garbage."""
 
+PROXIMAL_SETTINGS = (1e-14, 1e-12, 50)
+"""(accuracy, mu, max iterations) of the `pin.ProximalSettings` that solve these closures in
+`pin.constraintDynamics`: the planar closures' redundant z rows need mu > 0."""
+
 _AXES = {"x": 0, "y": 1, "z": 2}
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -172,7 +176,7 @@ class ClosureSystem:
             datas.append(m.createData())
         model, data = self.model, self.model.createData()
         pin.initConstraintDynamics(model, data, models, datas)
-        settings = pin.ProximalSettings(1e-14, 1e-12, 50)
+        settings = pin.ProximalSettings(*PROXIMAL_SETTINGS)
         return lambda q, v, tau: pin.constraintDynamics(model, data, q, v, tau, models, datas,
                                                         settings)
 
