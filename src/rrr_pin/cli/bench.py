@@ -14,6 +14,8 @@ controller; the import row is a fresh interpreter (warm numba cache) up to the f
 from __future__ import annotations
 
 import json
+import math
+import re
 import statistics
 import sys
 from dataclasses import asdict, dataclass
@@ -33,7 +35,7 @@ from .bench_cases import (
 )
 
 __all__ = ["BASELINE", "Row", "add_arguments", "add_bench", "control_cases", "format_table",
-           "interleaved_medians", "interleaved_samples", "main", "run", "run_cli",
+           "goal_met", "interleaved_medians", "interleaved_samples", "main", "run", "run_cli",
            "sweep_benchmark", "warm_up"]
 
 
@@ -72,7 +74,7 @@ def _study_rows(robot: Robot) -> list[Row]:
                          goal=">= 200x RT"),
                      Row(f"same {kind.__name__}, simulate's Python loop (fused law)", python,
                          "x RT")]
-    name = "same CTC, MuJoCo plant (MujocoPlant.step, RK4, 0.25 ms)"
+    name = MUJOCO_ROW
     try:
         rows.append(Row(name, mujoco_circle(robot), "x RT"))
     except (ImportError, RrrPinError) as exc:  # mujoco missing or the model rejected
@@ -103,13 +105,44 @@ def run(rounds: int = 15, studies: bool = True, reproduce: bool = False,
     return rows
 
 
+_GOAL_TERM = re.compile(r"^\s*(<=|>=|<|>)\s*([0-9.]+)\s*(x RT|x|s)?\s*$")
+_COMPARE = {"<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b,
+            "<": lambda a, b: a < b, ">": lambda a, b: a > b}
+MUJOCO_ROW = "same CTC, MuJoCo plant (MujocoPlant.step, RK4, 0.25 ms)"
+"""The row a goal "> MuJoCo" compares with."""
+
+
+def goal_met(row: Row, rows: list[Row]) -> bool | None:
+    """Return whether `row` meets its goal ("<= 0.75x" on the ratio, ">= 200x RT" or "< 60 s"
+    on the value, terms joined by "and", "> MuJoCo" against MUJOCO_ROW); None when the row
+    has no goal or one this function cannot read (e.g. "not run: ...")."""
+    if not row.goal:
+        return None
+    met = True
+    for term in row.goal.split(" and "):
+        if term.strip() == "> MuJoCo":
+            mujoco = next((r.value for r in rows if r.name == MUJOCO_ROW), math.nan)
+            met &= math.isnan(mujoco) or row.value > mujoco
+            continue
+        match = _GOAL_TERM.match(term)
+        if match is None:
+            return None
+        op, bound, unit = match.group(1), float(match.group(2)), match.group(3)
+        value = row.ratio if unit == "x" else row.value
+        if value is None or math.isnan(value):
+            return False
+        met &= _COMPARE[op](value, bound)
+    return met
+
+
 def format_table(rows: list[Row]) -> str:
-    """Return the rows as a Markdown table."""
+    """Return the rows as a Markdown table; a goal the row misses is marked **MISSED**."""
     lines = ["| case | value | ratio to constraintDynamics | goal |", "|---|---:|---:|---|"]
     for r in rows:
         value = f"{r.value:.2f} {r.unit}" if r.unit == "us" else f"{r.value:.3g} {r.unit}"
         ratio = "" if r.ratio is None else f"{r.ratio:.2f}x"
-        lines.append(f"| {r.name} | {value} | {ratio} | {r.goal} |")
+        goal = f"{r.goal} **MISSED**" if goal_met(r, rows) is False else r.goal
+        lines.append(f"| {r.name} | {value} | {ratio} | {goal} |")
     return "\n".join(lines)
 
 
@@ -120,7 +153,9 @@ def sweep_benchmark():
 
     path = Path(__file__).resolve().parents[3] / "benchmarks" / "bench_sweep.py"
     if not path.exists():
-        raise RrrPinError(f"--sweep needs a source checkout: {path} does not exist")
+        raise RrrPinError("--sweep is a development command: it runs benchmarks/bench_sweep.py "
+                          f"of a source checkout, and {path} does not exist (an installed "
+                          "wheel has no benchmarks/)")
     spec = importlib.util.spec_from_file_location("bench_sweep", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -134,7 +169,8 @@ def add_arguments(parser) -> None:
                         help="per-call rows only (skip the circle simulations)")
     parser.add_argument("--reproduce", action="store_true",
                         help="also time `rrr-pin reproduce` (the full study, tens of seconds)")
-    parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    parser.add_argument("-o", "--out", "--json", dest="json", metavar="FILE",
+                        help="also write the rows as JSON")
     parser.add_argument("--sweep", action="store_true",
                         help="also the sweep rows of benchmarks/bench_sweep.py (1 vs 2 Dask "
                         "workers, client memory of 10,000 rollouts; minutes)")
@@ -160,7 +196,11 @@ def run_cli(args) -> int:
 
 def add_bench(sub) -> None:
     """Declare `rrr-pin bench`."""
-    parser = sub.add_parser("bench", help="timings as ratios to pin.constraintDynamics")
+    parser = sub.add_parser(
+        "bench", help="timings as ratios to pin.constraintDynamics",
+        description="Time the fast path, the controllers and the studies against one "
+        "pin.constraintDynamics call measured in the same run; print a Markdown table in "
+        "which a missed goal is marked **MISSED**.")
     add_arguments(parser)
     parser.set_defaults(handler=run_cli)
 

@@ -1,9 +1,32 @@
-"""What several `rrr-pin` subcommands share: the robot options and the progress line."""
+"""What every `rrr-pin` subcommand shares: the help format, the robot options, the output
+option and the progress display."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Help that shows every option's default, unless the help text already states it or the
+    option is a flag (False/True) or has no default (None: the help says what happens)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if ("default" in text or default is None or default is argparse.SUPPRESS
+                or isinstance(default, bool) or not action.option_strings):
+            return text
+        return super()._get_help_string(action)
+
+
+class Parser(argparse.ArgumentParser):
+    """The parser class of `rrr-pin` and of each subcommand: `HelpFormatter` by default."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
 
 
 def add_profile_options(parser: argparse.ArgumentParser, default: str = "paper") -> None:
@@ -11,9 +34,15 @@ def add_profile_options(parser: argparse.ArgumentParser, default: str = "paper")
     from ..model.params import PROFILES
 
     parser.add_argument("--profile", choices=PROFILES, default=default,
-                        help=f"parameter profile (default: {default})")
+                        help="parameter profile")
     parser.add_argument("--params", metavar="FILE",
                         help="parameters from a TOML/JSON file (overrides --profile)")
+
+
+def add_out_option(parser: argparse.ArgumentParser, help: str, **kwargs) -> None:
+    """Declare the output of a command, spelt `-o/--out` in every command (dest `out`)."""
+    kwargs.setdefault("metavar", "DIR")
+    parser.add_argument("-o", "--out", help=help, **kwargs)
 
 
 def robot_from_args(args):
@@ -26,13 +55,64 @@ def robot_from_args(args):
     return Robot.from_profile(args.profile)
 
 
-def progress_printer():
-    """Return a callable(fraction) that redraws "  42.0 %" on stderr, ending the line at 1."""
+LINE_EVERY = 0.1
+"""Without a terminal, progress is one line per this fraction of the work [-]."""
 
-    def show(fraction: float) -> None:
-        sys.stderr.write(f"\r  {100 * fraction:5.1f} %")
-        if fraction >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
 
-    return show
+class Progress:
+    """A callable(fraction in [0, 1]) showing progress on stderr: a tqdm bar on a terminal,
+    one plain line every LINE_EVERY of the work otherwise (logs and pipes stay readable).
+
+    Args:
+        label: what is being done, printed before the bar or in each line.
+        stream: where to write (default sys.stderr).
+    """
+
+    def __init__(self, label: str, stream=None):
+        self.label = label
+        self.stream = sys.stderr if stream is None else stream
+        self._bar = None
+        self._next_line = 0.0
+        self._start = time.monotonic()
+        if self.stream.isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=100.0, desc=label, unit="%", file=self.stream, leave=True,
+                             bar_format="{desc}: {percentage:5.1f}%|{bar}| {elapsed}<{remaining}")
+
+    def __call__(self, fraction: float) -> None:
+        fraction = min(max(float(fraction), 0.0), 1.0)
+        if self._bar is not None:
+            self._bar.update(100.0 * fraction - self._bar.n)
+            if fraction >= 1.0:
+                self.close()
+            return
+        if fraction >= self._next_line or fraction >= 1.0:
+            elapsed = time.monotonic() - self._start
+            print(f"{self.label}: {100 * fraction:5.1f} % ({elapsed:.1f} s)", file=self.stream,
+                  flush=True)
+            self._next_line = (int(fraction / LINE_EVERY + 1e-9) + 1) * LINE_EVERY
+            if fraction >= 1.0:
+                self._next_line = float("inf")
+
+    def close(self) -> None:
+        """End the bar (a no-op for plain lines, or when already closed)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def step(label: str, work, stream=None):
+    """Run `work()` as one named step: "label ..." then "done in X s" on stderr; return its
+    result (used for the first numba compile, which takes seconds on a cold cache)."""
+    stream = sys.stderr if stream is None else stream
+    print(f"{label} ...", end="", file=stream, flush=True)
+    start = time.monotonic()
+    result = work()
+    print(f" done in {time.monotonic() - start:.1f} s", file=stream, flush=True)
+    return result
+
+
+def progress_printer(label: str = "progress") -> Progress:
+    """Return the `Progress` display of one long piece of work named `label`."""
+    return Progress(label)

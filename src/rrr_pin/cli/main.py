@@ -1,25 +1,34 @@
 """`rrr-pin` command line: parses flags, calls the library, prints results.
 
-Each command family is a module of this package (model, simulate, view, sweep, servo, bench)
-with an `add_<name>(subparsers)` function per subcommand that declares its flags and sets
-`handler`; `build_parser` registers them all.
+Each command family is a module of this package (model, simulate, view, sweep, servo, bench,
+files) with an `add_<name>(subparsers)` function per subcommand that declares its flags and
+sets `handler`; `build_parser` registers them all. Every parser is a `common.Parser`, whose
+help shows each option's default.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+
+from .common import Parser
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of `rrr-pin`."""
-    parser = argparse.ArgumentParser(
+    from .. import __version__
+
+    parser = Parser(
         prog="rrr-pin",
         description="3-RRR planar parallel manipulator: model, control study, viewer, servos",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser.add_argument("--version", action="version", version=f"rrr-pin {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=Parser)
     for add in _subcommands():
         add(sub)
+    parser.commands = dict(sub.choices)  # type: ignore[attr-defined]
     return parser
 
 
@@ -27,11 +36,36 @@ def _subcommands() -> tuple:
     """The `add_<name>(subparsers)` functions, in the order `rrr-pin --help` lists them."""
     # imported on use: `import rrr_pin.cli` stays light, and `python -m rrr_pin.cli.bench`
     # does not find its module already imported
-    from . import bench, model, servo, simulate, sweep, view
+    from . import bench, files, model, servo, simulate, sweep, view
 
     return (model.add_info, model.add_urdf, simulate.add_simulate, simulate.add_reproduce,
             view.add_view, model.add_mjcf, model.add_check_urdf, sweep.add_sweep,
-            servo.add_servo, bench.add_bench)
+            servo.add_servo, files.add_firmware, bench.add_bench)
+
+
+def subcommand_parsers(parser: argparse.ArgumentParser | None = None) -> dict:
+    """Return {name: parser} of every subcommand of `rrr-pin` (for the help page and tests)."""
+    parser = build_parser() if parser is None else parser
+    return dict(parser.commands)  # type: ignore[attr-defined]
+
+
+def help_markdown() -> str:
+    """Return the help of `rrr-pin` and of each subcommand as a Markdown page."""
+    parser = build_parser()
+    out = ["# Command line: `rrr-pin`", "",
+           "Generated from the parser at build time (`rrr_pin.cli.main.help_markdown`).", "",
+           "```text", parser.format_help().rstrip(), "```", ""]
+    for name, sub in subcommand_parsers(parser).items():
+        out += [f"## `rrr-pin {name}`", "", "```text", sub.format_help().rstrip(), "```", ""]
+    return "\n".join(out)
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader of our stdout went away (`rrr-pin info | head -1`): stop quietly, exit 0.
+    stdout is pointed at /dev/null so that the interpreter's final flush fails no more."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return 0
 
 
 def main(argv=None) -> int:
@@ -40,7 +74,11 @@ def main(argv=None) -> int:
 
     args = build_parser().parse_args(argv)
     try:
-        return args.handler(args) or 0
+        status = args.handler(args) or 0
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
     except (RrrPinError, ValueError, OSError) as exc:
         print(f"rrr-pin {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from .common import add_profile_options, robot_from_args
+from .common import add_out_option, add_profile_options, robot_from_args
 
 
 def _info(args) -> int:
@@ -38,7 +38,10 @@ def _info(args) -> int:
 
 def add_info(sub) -> None:
     """Declare `rrr-pin info`."""
-    parser = sub.add_parser("info", help="model summary, nominal-pose IK and M_hat")
+    parser = sub.add_parser(
+        "info", help="model summary, nominal-pose IK and M_hat",
+        description="Print the parameters of a profile, the Pinocchio tree, and at a pose the "
+        "IK angles, the singularity measures and the reduced mass matrix M_hat.")
     add_profile_options(parser)
     parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "PHI"),
                         help="pose [m m rad] (default: the profile's nominal pose)")
@@ -52,30 +55,36 @@ def _write_model(args) -> int:
         from ..interop.mjcf import mjcf_string as to_text
 
     text = to_text(robot_from_args(args).params)
-    if args.output in (None, "-"):
+    if args.out in (None, "-"):
         sys.stdout.write(text)
     else:
-        with open(args.output, "w") as f:
+        with open(args.out, "w") as f:
             f.write(text)
-        print(f"wrote {args.output}", file=sys.stderr)
+        print(f"wrote {args.out}", file=sys.stderr)
     return 0
 
 
-def _add_model_file(sub, name: str, help: str) -> None:
-    parser = sub.add_parser(name, help=help)
+def _add_model_file(sub, name: str, help: str, description: str) -> None:
+    parser = sub.add_parser(name, help=help, description=description)
     add_profile_options(parser)
-    parser.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    add_out_option(parser, "output file (default: stdout; also '-')", metavar="FILE")
     parser.set_defaults(handler=_write_model, format=name)
 
 
 def add_urdf(sub) -> None:
     """Declare `rrr-pin urdf`."""
-    _add_model_file(sub, "urdf", "write the URDF of a profile")
+    _add_model_file(sub, "urdf", "write the URDF of a profile",
+                    "Write the URDF of a profile (three open chains and the platform, the loop "
+                    "closures as rrr_pin:loop_closure elements) to a file or stdout. The "
+                    "shipped copies: rrr_pin.urdf_path(profile).")
 
 
 def add_mjcf(sub) -> None:
     """Declare `rrr-pin mjcf`."""
-    _add_model_file(sub, "mjcf", "write the MJCF (MuJoCo) of a profile, loops closed")
+    _add_model_file(sub, "mjcf", "write the MJCF (MuJoCo) of a profile, loops closed",
+                    "Write the MJCF of a profile: the loops closed by connect equalities, "
+                    "assembled at qpos0 and in the keyframe 'home'. The shipped copies: "
+                    "rrr_pin.mjcf_path(profile).")
 
 
 def _check_urdf(args) -> int:
@@ -94,6 +103,8 @@ def _check_urdf(args) -> int:
 def add_check_urdf(sub) -> None:
     """Declare `rrr-pin check-urdf`."""
     parser = sub.add_parser(
-        "check-urdf", help="lint a URDF for what breaks other tools (exit 1 with findings)")
+        "check-urdf", help="lint a URDF for what breaks other tools (exit 1 with findings)",
+        description="Check a URDF for what breaks other tools (Pinocchio, yourdfpy, MuJoCo, "
+        "RViz): print one line a finding and exit 1 when there is any, 0 when there is none.")
     parser.add_argument("file", metavar="FILE", help="the URDF file")
     parser.set_defaults(handler=_check_urdf)

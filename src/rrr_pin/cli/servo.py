@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from .common import add_profile_options, progress_printer, robot_from_args
+from .common import Progress, add_profile_options, robot_from_args
 
 _FLAG_OF_OPTION = {"port": "--port", "watchdog_ms": "--watchdog", "settle_s": "--settle",
                    "boot_wait_s": "--boot-wait", "timeout_s": "--timeout"}
@@ -72,7 +72,7 @@ def _servo(args) -> int:
                 options.port, timeout=options.timeout_s, boot_wait=options.boot_wait_s))
             print(f"{options.port}: {link.firmware}", file=sys.stderr, flush=True)
         record = mirror(plan, link, viewer=viewer, log_path=args.log,
-                        progress=None if options.dry_run else progress_printer(),
+                        progress=None if options.dry_run else Progress("servo"),
                         echo=print if options.dry_run else None, settle_s=options.settle_s,
                         watchdog_ms=options.watchdog_ms)
     _report(plan, record, calibration, args.log)
@@ -106,8 +106,9 @@ def add_servo(sub) -> None:
     parser.add_argument("--watchdog", type=int, default=1000, metavar="MS",
                         help="the board holds the servos after MS without a command "
                         "(default 1000; 0: never)")
-    parser.add_argument("--log", metavar="FILE", default="servo_log.csv",
-                        help="CSV of commanded vs acknowledged angles (default servo_log.csv)")
+    parser.add_argument("-o", "--out", "--log", dest="log", metavar="FILE",
+                        help="write a CSV of commanded vs acknowledged angles here (default: "
+                        "no log)")
     parser.add_argument("--timeout", type=float, default=0.5, metavar="S",
                         help="reply timeout (default 0.5 s)")
     parser.add_argument("--boot-wait", type=float, default=2.0, metavar="S",

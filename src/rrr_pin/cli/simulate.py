@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .common import add_profile_options, progress_printer
+from .common import Progress, add_out_option, add_profile_options, step
 
 
 def _scenario(args):
@@ -64,8 +64,9 @@ def _simulate(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     where = f"params {args.params!r}" if args.params else f"profile {args.profile!r}"
     print(f"simulating {scenario.label} with {args.controller.upper()} on {where} ...")
+    step("loading the compiled kernels (compiles them on a first run)", _warm_up)
     try:
-        result, metric = run(scenario, progress=progress_printer(), model_params=model_params)
+        result, metric = run(scenario, progress=Progress("simulate"), model_params=model_params)
     except UnreachablePose as exc:
         exc.args = (f"{exc}{_workspace_hint(args)}",)
         raise
@@ -81,17 +82,30 @@ def _simulate(args) -> int:
     return 0
 
 
+def _warm_up() -> None:
+    from .bench_cases import warm_up
+
+    warm_up()
+
+
 def add_simulate(sub) -> None:
     """Declare `rrr-pin simulate`; its choices are the library's registries."""
     from ..control import CONTROLLERS
     from ..sim.disturbance import DISTURBANCES
     from ..sim.scenario import TRAJECTORIES
 
-    parser = sub.add_parser("simulate", help="one closed-loop run: metrics.json and figures")
+    parser = sub.add_parser(
+        "simulate", help="one closed-loop run: metrics.json and figures",
+        description="Simulate one controller on one trajectory (RK4 at the control rate, "
+        "zero-order hold) and write DIR/metrics.json, DIR/result.npz and the figures.")
     add_profile_options(parser)
-    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="nn")
-    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle")
-    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="none")
+    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="nn",
+                        help="control law: ctc computed torque, smc hybrid sliding mode, nn "
+                        "neural-network gain tuning")
+    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle",
+                        help="desired platform path")
+    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="none",
+                        help="torque disturbance added to the plant")
     parser.add_argument("--seed", type=int, default=0, help="disturbance seed")
     parser.add_argument("--model-error", type=float, default=0.0, metavar="FRACTION",
                         help="plant masses and inertias x (1 + FRACTION) vs the model")
@@ -105,7 +119,7 @@ def add_simulate(sub) -> None:
                         help="RK4 steps per control period (default 1)")
     parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
                         help="stop the run when |tau| exceeds this [N m] (default: no limit)")
-    parser.add_argument("--out", default="out", metavar="DIR", help="output folder")
+    add_out_option(parser, "output folder", default="out")
     parser.set_defaults(handler=_simulate)
 
 
@@ -118,8 +132,11 @@ def _reproduce(args) -> int:
 
 def add_reproduce(sub) -> None:
     """Declare `rrr-pin reproduce`."""
-    parser = sub.add_parser("reproduce", help="the paper's study: figures and REPORT.md")
-    parser.add_argument("--out", default="results", metavar="DIR", help="output folder")
+    parser = sub.add_parser(
+        "reproduce", help="the paper's study: figures and REPORT.md",
+        description="Run the paper's study (three controllers in five scenarios on the "
+        "circle) and write the figures, metrics.json and REPORT.md into DIR.")
+    add_out_option(parser, "output folder", default="results")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time per run [s] (default: the paper's 6.3 s)")
     parser.set_defaults(handler=_reproduce)

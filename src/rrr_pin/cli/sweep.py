@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import sys
 
+from .common import add_out_option
+
 
 def _sweep(args) -> int:
     from ..sweep.config import SweepConfig
+    from ..sweep.examples import example_path
     from ..sweep.report import write_report
     from ..sweep.run import run_sweep
 
-    config = SweepConfig.load(args.config)
+    config = SweepConfig.load(args.config or example_path(args.example))
+    if args.duration is not None:  # a quick look at a long design
+        raw = config.raw
+        config = SweepConfig.from_dict(
+            {**raw, "scenario": {**raw.get("scenario", {}), "duration": args.duration}})
     where = args.scheduler or ("this process" if args.workers == 0 else
                                f"a local Dask cluster of {args.workers or 'all'} workers")
     print(f"sweep {config.name!r}: {len(config.plan)} rollouts on {where} -> {args.out}",
@@ -32,15 +39,21 @@ def add_sweep(sub) -> None:
         description="Run every rollout of a sweep file (design x controllers x gains x "
         "seeds) on all local cores, or on an existing Dask cluster with --scheduler; rows "
         "stream to DIR/rows/ and DIR/results.parquet, then DIR/SWEEP.md summarises them.")
-    parser.add_argument("--config", required=True, metavar="FILE",
-                        help="sweep TOML file (see examples/sweep_small.toml)")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    from ..sweep.examples import example_names
+
+    design = parser.add_mutually_exclusive_group(required=True)
+    design.add_argument("--config", metavar="FILE", help="sweep TOML file")
+    design.add_argument("--example", choices=example_names(),
+                        help="a sweep file shipped with the package (small: 324 rollouts)")
+    add_out_option(parser, "output directory", required=True)
     parser.add_argument("--workers", type=int, metavar="N",
                         help="local worker processes (default: one a core; 0: serial, "
                         "no Dask)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="existing Dask scheduler, e.g. tcp://host:8786 (its workers "
                         "need rrr_pin installed)")
+    parser.add_argument("--duration", type=float, metavar="S",
+                        help="simulated time of every rollout [s] (default: the file's)")
     parser.add_argument("--resume", action="store_true",
                         help="complete an interrupted sweep in DIR without redoing its rows")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")

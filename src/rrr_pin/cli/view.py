@@ -82,7 +82,7 @@ def add_view(sub) -> None:
     parser.add_argument("--duration", type=float, metavar="S",
                         help="stop after S seconds of wall-clock time (default: until Ctrl-C)")
     parser.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
-    parser.add_argument("--html", metavar="FILE",
+    parser.add_argument("-o", "--out", "--html", dest="html", metavar="FILE",
                         help="also write the scene and its animation as a static HTML file")
     parser.add_argument("--open", action="store_true", help="open the page in a web browser")
     parser.add_argument("--host", default="127.0.0.1",
