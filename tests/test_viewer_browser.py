@@ -269,3 +269,82 @@ def test_cli_view_serves_a_live_moving_robot(page, circle_result_file):
     assert process.returncode == 130
     assert not any(alive(pid) for pid in servers)
     page.wait_for_function("viewer.connection.readyState === WebSocket.CLOSED")
+
+
+def test_pose_slider_handler_moves_the_links_and_refuses_unreachable_poses(page, viewer,
+                                                                          paper_robot):
+    from rrr_pin.viewer.sliders import PoseControl
+
+    names = open_live(page, viewer, paper_robot)
+    control = PoseControl(viewer)
+    widget = control.widget()
+    x_slider = widget.children[0].children[0].children[0]
+    before = page_matrices(page, names)
+    x_slider.value = 0.23  # what dragging the slider does: its observer calls set_pose
+    pose = np.array([0.23, control.last.pose[1], control.last.pose[2]])
+    assert control.last.error == "" and control.last.pose == pytest.approx(pose)
+    q_a = paper_robot.inverse_kinematics(pose)
+    page.wait_for_function(
+        """([name, x]) => Math.abs(viewer.scene_tree.find(["meshcat", "rrr_pin", "visuals",
+             name]).object.matrix.elements[12] - x) > 1e-9""",
+        arg=["distal_1_0", float(before["distal_1_0"][0, 3])],
+    )
+    assert_page_shows(page, paper_robot, viewer, q_a, pose)
+    # readouts: the M_hat eigenvalues of Robot, the condition number of the analysis layer
+    M_hat = paper_robot.mass_matrix(q_a, pose)
+    assert control.last.mass_eigenvalues == pytest.approx(np.linalg.eigvalsh(M_hat))
+    assert 1.0 <= control.last.condition < np.inf and control.last.singularity_distance > 0
+    readout = control.set_pose(0.9, 0.9, 0.0)  # far out of reach
+    assert "unreachable" in readout.error.lower() and readout.pose == pytest.approx(pose)
+    assert "refused" in widget.children[1].value or "refused" in readout.text()
+    assert_page_shows(page, paper_robot, viewer, q_a, pose)  # the robot did not move
+    theta = q_a + np.array([0.02, -0.01, 0.015])
+    readout = control.set_angles(theta)
+    assert readout.error == "" and readout.q_active == pytest.approx(theta)
+    assert_page_shows(page, paper_robot, viewer, theta, readout.pose)
+
+
+def test_top_camera_looks_down_on_the_mechanism(page, paper_robot):
+    from rrr_pin.viewer.viewer import Viewer, camera_eye
+
+    with Viewer(paper_robot, camera="top") as viewer:
+        open_live(page, viewer, paper_robot)
+        eye_in_page = page.evaluate("""() => {
+            const camera = viewer.scene_tree.find(["Cameras", "default", "rotated",
+                                                   "<object>"]).object;
+            viewer.scene.updateMatrixWorld(true);
+            const eye = camera.getWorldPosition(new camera.position.constructor());
+            return viewer.scene.worldToLocal(eye).toArray();
+        }""")
+    eye = np.array(eye_in_page)
+    assert np.hypot(eye[0], eye[1]) < 1e-2 * eye[2]  # straight above the base centroid
+    expected = (viewer.scene_in_meshcat @ np.append(camera_eye(paper_robot.params), 1.0))[:3]
+    np.testing.assert_allclose(eye, expected, atol=1e-6)
+
+
+def test_display_modes_draws_every_assembly_mode(page, viewer, paper_robot):
+    pose = paper_robot.params.nominal_pose
+    q_a = paper_robot.inverse_kinematics(pose)
+    open_live(page, viewer, paper_robot)
+    modes = viewer.display_modes(q_a, spacing=1.0)
+    assert modes.count >= 2
+    page.wait_for_function("(n) => viewer.scene_tree.find(['meshcat', 'rrr_pin', 'modes', "
+                           "String(n - 1), 'visuals', 'distal_1_0']).object.matrix"
+                           ".elements[12] !== 0", arg=modes.count)
+    for k in range(modes.count):
+        q = paper_robot.configuration(q_a, modes.poses[k])
+        assert paper_robot.pose_of(q) == pytest.approx(modes.poses[k], abs=1e-9)
+        triangle = page.evaluate("""(k) => {
+            viewer.scene.updateMatrixWorld(true);
+            const node = viewer.scene_tree.find(["meshcat", "rrr_pin", "modes", String(k),
+                                                 "platform_triangle"]).object;
+            const m = viewer.scene.matrixWorld.clone().invert().multiply(node.matrixWorld);
+            return Array.from(m.elements);
+        }""", k)
+        placement = np.array(triangle).reshape(4, 4).T
+        xy = placement[:2, 3] - viewer.scene_in_meshcat[:2, 3] - np.array([k * 1.0, 0.0])
+        np.testing.assert_allclose(xy, modes.poses[k][:2], atol=1e-6)
+        assert np.arctan2(placement[1, 0], placement[0, 0]) == pytest.approx(
+            modes.poses[k][2], abs=1e-6)
+    assert page.evaluate("() => !viewer.scene_tree.find(['meshcat', 'rrr_pin', 'visuals'])"
+                         ".object.visible")

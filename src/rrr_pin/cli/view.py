@@ -40,7 +40,7 @@ def _view(args) -> int:
     robot = robot_from_args(args)
     # a simulation takes a while: the page can be opened meanwhile
     motion = None if args.controller else _view_motion(args, robot)
-    with Viewer(robot, host=args.host, port=args.port) as viewer:
+    with Viewer(robot, host=args.host, port=args.port, camera=args.camera) as viewer:
         print(viewer.url, flush=True)
         if motion is None:
             motion = _view_motion(args, robot)
@@ -63,6 +63,7 @@ def add_view(sub) -> None:
     """Declare `rrr-pin view`; controllers and trajectories come from the registries."""
     from ..control import CONTROLLERS
     from ..sim.scenario import TRAJECTORIES
+    from ..viewer.viewer import CAMERAS
 
     parser = sub.add_parser(
         "view", help="show the robot moving in the Meshcat web viewer",
@@ -84,6 +85,8 @@ def add_view(sub) -> None:
     parser.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
     parser.add_argument("-o", "--out", "--html", dest="html", metavar="FILE",
                         help="also write the scene and its animation as a static HTML file")
+    parser.add_argument("--camera", choices=CAMERAS, default="top",
+                        help="first view: top (straight down, framed on the mechanism) or iso")
     parser.add_argument("--open", action="store_true", help="open the page in a web browser")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to serve the page on (default 127.0.0.1: this machine "

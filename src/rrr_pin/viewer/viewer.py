@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidType, as_scalar, as_vector
+from ..errors import InvalidInput, InvalidType, as_scalar, as_vector
 from ..model.robot import Robot
 from ..model.urdf import LINK_THICKNESS
 from . import server as meshcat_server
@@ -33,6 +33,9 @@ from .server import LOOPBACK, MeshcatServer, ViewerServerError, connect
 DEFAULT_FPS = 30.0
 """Frame rate of `play` and of recorded animations [1/s]."""
 _TRACE_Z = 3.0 * LINK_THICKNESS  # traces and triangle float just above the platform disk [m]
+CAMERAS = ("top", "iso")
+"""The camera presets of `Viewer.set_view`: top-down framed on the mechanism, or oblique."""
+_FOV_Y = 75.0  # meshcat's default vertical field of view [deg]
 _COLORS = {"desired": 0x2ca02c, "actual": 0xd62728, "platform": 0x77ab30, "base": 0x555555}
 
 
@@ -46,6 +49,8 @@ class Viewer:
         port: web port of a started server; None picks a free one from 7000 up.
         zmq_url: join this running meshcat server instead of starting one.
         log_path: log file of a started server (default: a temporary file).
+        camera: the first view, one of CAMERAS ("top": straight down, framed on the
+            mechanism; "iso": from the front, above).
 
     Attributes:
         url: the page to open, ``http://127.0.0.1:PORT/static/``.
@@ -61,12 +66,16 @@ class Viewer:
     """
 
     def __init__(self, robot, *, host: str = LOOPBACK, port: int | None = None,
-                 zmq_url: str | None = None, log_path: str | Path | None = None):
+                 zmq_url: str | None = None, log_path: str | Path | None = None,
+                 camera: str = "top"):
         if not isinstance(robot, Robot):
             raise InvalidType("robot", robot, "a rrr_pin.Robot")
+        if camera not in CAMERAS:
+            raise InvalidInput("camera", camera, f"one of {', '.join(CAMERAS)}")
         self.robot = robot
         self.server = None
         self._socket = None
+        self._modes_shown = False
         if zmq_url is None:
             self.server = MeshcatServer(host=host, port=port, log_path=log_path)
             zmq_url = self.server.zmq_url
@@ -84,7 +93,7 @@ class Viewer:
             self._frame_platform = robot.model.getFrameId("platform")
             with self._talking():
                 self._build_scene()
-                self.set_camera([centroid[0], centroid[1] - 0.45, 0.5])
+                self.set_view(camera)
                 self.display(robot.inverse_kinematics(self._pose))
         except BaseException:
             self.close()  # a failed start leaves no server behind
@@ -101,17 +110,23 @@ class Viewer:
 
         self.root.delete()
         self.root.set_transform(self.scene_in_meshcat)
+        self._build_robot(self.root)
+
+    def _build_robot(self, node) -> None:
+        """Create the robot's objects (visuals, triangles, triad) under `node`."""
+        from . import scene as viewer_scene
+
         for geometry in self.robot.visual_model.geometryObjects:
-            node = self.root["visuals"][geometry.name]["shape"]
+            shape_node = node["visuals"][geometry.name]["shape"]
             shape, material, shape_in_geometry = viewer_scene.meshcat_shape(geometry)
-            node.set_object(shape, material)
-            node.set_transform(shape_in_geometry)
+            shape_node.set_object(shape, material)
+            shape_node.set_transform(shape_in_geometry)
         params = self.robot.params
-        self.root["platform_triangle"].set_object(viewer_scene.platform_triangle(
+        node["platform_triangle"].set_object(viewer_scene.platform_triangle(
             params, _TRACE_Z, _COLORS["platform"]))
-        self.root["base_triangle"].set_object(viewer_scene.outline(
+        node["base_triangle"].set_object(viewer_scene.outline(
             params.base_joints, -LINK_THICKNESS, _COLORS["base"]))
-        self.root["pose"].set_object(viewer_scene.pose_triad(params))
+        node["pose"].set_object(viewer_scene.pose_triad(params))
 
     def show_paths(self, pose_desired=None, pose_actual=None) -> None:
         """Draw the desired and/or actual end-effector paths, each (N, 2) or (N, 3) [m]."""
@@ -138,6 +153,12 @@ class Viewer:
             self._vis["/Cameras/default/rotated/<object>"].set_property(
                 "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
 
+    def set_view(self, camera: str = "top") -> None:
+        """Put the camera at the preset `camera` (one of CAMERAS) for this robot's size."""
+        if camera not in CAMERAS:
+            raise InvalidInput("camera", camera, f"one of {', '.join(CAMERAS)}")
+        self.set_camera(camera_eye(self.robot.params, camera))
+
     # motion ------------------------------------------------------------------------------
     def display(self, q_active, pose=None) -> np.ndarray:
         """Show the robot at actuated angles `q_active` (3,) [rad]; return its pose.
@@ -147,8 +168,48 @@ class Viewer:
         """
         guess = self._pose if pose is None else pose
         q = self.robot.configuration(q_active, guess)
+        self.clear_modes()
         self._show(q)
         return self._pose.copy()
+
+    def display_modes(self, q_active, spacing: float | None = None):
+        """Show every assembly mode of actuated angles `q_active` (3,) [rad] side by side,
+        copy k shifted by k * `spacing` [m] along +X (default: 1.5 base sides), the live robot
+        hidden until the next `display`; return the `AssemblyModes` (.poses, .passive)."""
+        q_active = as_vector("q_active", q_active, 3)
+        modes = self.robot.assembly_modes(q_active)
+        side = self.robot.params.base_side
+        spacing = 1.5 * side if spacing is None else as_scalar("spacing", spacing, above=0.0,
+                                                                unit="m")
+        with self._talking():
+            self.clear_modes()
+            for part in ("visuals", "platform_triangle", "pose", "base_triangle"):
+                self.root[part].set_property("visible", False)
+            for k in range(modes.count):
+                node = self.root["modes"][str(k)]
+                self._build_robot(node)
+                node.set_transform(pin.SE3(np.eye(3), np.array([k * spacing, 0.0, 0.0]))
+                                   .homogeneous)
+                self._place(node, self._mode_configuration(q_active, modes, k))
+        self._modes_shown = True
+        return modes
+
+    def _mode_configuration(self, q_active, modes, k: int) -> np.ndarray:
+        q = np.zeros(self.robot.model.nq)
+        q[self.robot.idx_active] = q_active
+        q[self.robot.idx_passive] = modes.passive[k]
+        q[self.robot.idx_pose] = modes.poses[k]
+        return q
+
+    def clear_modes(self) -> None:
+        """Remove the copies of `display_modes` and show the live robot again."""
+        if not self._modes_shown:
+            return
+        with self._talking():
+            self.root["modes"].delete()
+            for part in ("visuals", "platform_triangle", "pose", "base_triangle"):
+                self.root[part].set_property("visible", True)
+        self._modes_shown = False
 
     def _placements(self, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
         model, data = self.robot.model, self._data
@@ -289,6 +350,19 @@ class Viewer:
             raise ViewerServerError(
                 f"the connection to the meshcat server is broken ({exc}); start a new Viewer",
                 log_path) from None
+
+
+def camera_eye(params, camera: str = "top") -> np.ndarray:
+    """Return the camera position (3,) [m, world frame] of a preset: "top" sits above the base
+    centroid at the height where the base's circumcircle grown by one active link fills
+    meshcat's vertical field of view (a hair south, so the orbit control keeps +Y up);
+    "iso" looks from the front (-Y) and above at 45 deg."""
+    centroid = params.base_joints.mean(axis=0)
+    radius = params.base_side / np.sqrt(3.0) + params.active.length
+    distance = 1.15 * radius / np.tan(np.radians(_FOV_Y / 2))
+    if camera == "top":
+        return np.array([centroid[0], centroid[1] - 1e-3 * distance, distance])
+    return np.array([centroid[0], centroid[1] - distance / np.sqrt(2), distance / np.sqrt(2)])
 
 
 def play_options(speed: float = 1.0, fps: float = DEFAULT_FPS, duration: float | None = None):
