@@ -18,7 +18,7 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if ("default" in text or default is None or default is argparse.SUPPRESS
                 or isinstance(default, bool) or not action.option_strings):
             return text
-        return super()._get_help_string(action)
+        return super()._get_help_string(action) or text
 
 
 class Parser(argparse.ArgumentParser):

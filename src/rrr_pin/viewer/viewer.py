@@ -106,7 +106,6 @@ class Viewer:
 
     # scene ------------------------------------------------------------------------------
     def _build_scene(self) -> None:
-        from . import scene as viewer_scene
 
         self.root.delete()
         self.root.set_transform(self.scene_in_meshcat)
