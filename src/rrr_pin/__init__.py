@@ -6,8 +6,6 @@
 array([ 0.2379,  1.7597, -2.4789])
 """
 
-from importlib import metadata as _metadata
-
 from .errors import (
     ForwardKinematicsError,
     GainOverflow,
@@ -20,6 +18,7 @@ from .errors import (
 from .model.params import LinkParams, PlatformParams, RobotParams, profile
 from .model.robot import Robot
 from .model.robot_data import home_configuration, load, mjcf_path, urdf_path
+from .version import __version__ as __version__
 
 __all__ = [
     "ForwardKinematicsError",
@@ -39,7 +38,4 @@ __all__ = [
     "profile",
     "urdf_path",
 ]
-try:
-    __version__ = _metadata.version("rrr_pin")
-except _metadata.PackageNotFoundError:  # a source tree on PYTHONPATH, not installed
-    __version__ = "0.1.0"
+

@@ -17,7 +17,7 @@ from .common import Parser
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of `rrr-pin`."""
-    from .. import __version__
+    from ..version import __version__
 
     parser = Parser(
         prog="rrr-pin",
