@@ -17,6 +17,8 @@ from .errors import (
 )
 from .model.params import LinkParams, PlatformParams, RobotParams, profile
 from .model.robot import Robot
+from .model.robot_data import home_configuration, load, mjcf_path, urdf_path
+from .version import __version__ as __version__
 
 __all__ = [
     "ForwardKinematicsError",
@@ -30,6 +32,10 @@ __all__ = [
     "RrrPinError",
     "SingularConfiguration",
     "UnreachablePose",
+    "home_configuration",
+    "load",
+    "mjcf_path",
     "profile",
+    "urdf_path",
 ]
-__version__ = "0.1.0"
+

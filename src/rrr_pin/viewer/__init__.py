@@ -2,6 +2,7 @@
 
 from .playback import Playback
 from .server import MeshcatServer, ViewerServerError
+from .sliders import PoseControl, Readout
 from .viewer import Viewer
 
-__all__ = ["MeshcatServer", "Playback", "Viewer", "ViewerServerError"]
+__all__ = ["MeshcatServer", "Playback", "PoseControl", "Readout", "Viewer", "ViewerServerError"]
