@@ -318,7 +318,7 @@ def test_pinocchio_mjcf_parser_reads_only_the_first_top_level_body(tmp_path):
     text = mjcf_string(profile("paper"))
     split = re.sub(r'    <body name="base">\n.*?\n(      <body name="active_1")', r"\1",
                    text, count=1, flags=re.S)
-    split = split.replace("    </body>\n    <light", "    <light")
+    split = split.replace("    </body>\n    <camera", "    <camera")
     # Pinocchio also reads the keyframe, which is sized for the whole tree
     split = re.sub(r"  <keyframe>.*?</keyframe>\n", "", split, flags=re.S)
     assert split != text
