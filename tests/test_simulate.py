@@ -153,8 +153,11 @@ def test_convergence_time_of_an_exponential_decay():
     result = SimulationResult(
         time=time, q_a=q_d - error, dq_a=q_d, q_d=q_d, dq_d=q_d, pose=q_d, pose_desired=q_d,
         tau=q_d, disturbance=q_d, step_time=np.zeros(n), info={})
-    # the error last exceeds 5 % of its peak at t = ln(20) / 10
-    assert metrics(result)["convergence_time_s"] == pytest.approx(np.log(20) / 10, abs=1e-3)
+    # the 20 ms trailing RMS of 0.01 e^(-10 t) is 0.01 e^(-10 t) sqrt((e^(20 w) - 1) / (20 w)),
+    # w = 0.02 s: it falls to 10 % of the initial error at
+    window = 0.02
+    expected = (np.log(10) + 0.5 * np.log((np.exp(20 * window) - 1) / (20 * window))) / 10
+    assert metrics(result)["convergence_time_s"] == pytest.approx(expected, abs=1.5e-3)
 
 
 CROSSING = T.Line((0.16, 0.19, 0.45), (0.16, 0.19, 0.55))

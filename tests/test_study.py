@@ -1,105 +1,184 @@
 import json
+import math
+
+import numpy as np
+import pytest
 
 from rrr_pin.cli import main
-from rrr_pin.sim import SimulationError
+from rrr_pin.control.nn_gain import sigmoid_output, sigmoid_slope_factor
+from rrr_pin.sim.statistics import paired_interval, t_interval
+from rrr_pin.study import claims as C
 from rrr_pin.study import paper as study
-from rrr_pin.study.paper import PAPER_FIGURES, claims, finite_metrics, scenarios
+from rrr_pin.study.cases import ABLATIONS, CONTROLLER_ORDER, cases
+from rrr_pin.study.line import SERVO_SPEED, forward_poses, line_experiment, slewing_angles
+from rrr_pin.study.paper import PAPER_FIGURES, finite_metrics
 
 
-def test_study_covers_the_papers_cases_and_the_extensions():
-    cases = scenarios()
-    assert set(cases) == {"nominal", "gaussian", "model_error_+20", "model_error_-20",
-                          "initial_error"}
-    for name, runs in cases.items():
-        assert [r.controller for r in runs] == ["ctc", "smc", "nn"]
-        nn = runs[2]
-        assert nn.gains["kp0"] == (500.0 if name == "gaussian" else 800.0)
-    assert cases["model_error_+20"][0].model_error == 0.2
+def test_cases_carry_the_papers_settings_and_the_ablations():
+    study_cases = cases()
+    assert {"nominal", "gaussian", "gaussian_initial_error", "initial_error",
+            "centre_start"} <= set(study_cases)
+    noisy = study_cases["gaussian_initial_error"]
+    assert noisy.seeded and noisy.base.disturbance == "gaussian"
+    assert noisy.scenario("nn").gains == {"kp0": 500.0, "kv0": 50.0}
+    assert noisy.scenario("nn-unit").gains["slope"] == "unit"
+    assert noisy.scenario("ctc-2x").gains == {"kp": 1000.0, "kv": 100.0}
+    assert study_cases["initial_error"].scenario("ctc-2x", 0).gains == {"kp": 1600.0,
+                                                                        "kv": 100.0}
+    assert not study_cases["nominal"].seeded
+    assert study_cases["nominal"].scenario("nn").gains["kp0"] == 800.0
+    assert noisy.scenario("smc", seed=4).seed == 4
 
 
-def test_reproduce_on_a_short_horizon_writes_every_figure_and_the_table(tmp_path, capsys):
+def test_the_two_sigmoid_readings_have_slopes_two_and_one_and_match_eq_20():
+    yg, h = 0.01, 1e-6
+    for slope in (2.0, 1.0):
+        derivative = (sigmoid_output(h, yg, slope) - sigmoid_output(-h, yg, slope)) / (2 * h)
+        assert derivative == pytest.approx(slope, rel=1e-9)
+        x = np.linspace(-500, 500, 101)
+        z = slope * x * yg  # (15) with this reading's Z
+        psi = 2 / yg
+        assert np.allclose(sigmoid_output(x, yg, slope), psi * (1 - np.exp(-z)) / (1 + np.exp(-z)))
+        factor = 4 * np.exp(-z) / (1 + np.exp(-z)) ** 2  # (20) as printed, with this Z
+        assert np.allclose(sigmoid_slope_factor(x, yg, slope), factor)
+    # only the unit reading makes (20)'s factor the sigmoid's own derivative
+    x = np.linspace(-300, 300, 61)
+    fd = (sigmoid_output(x + h, yg, 1.0) - sigmoid_output(x - h, yg, 1.0)) / (2 * h)
+    assert np.allclose(fd, sigmoid_slope_factor(x, yg, 1.0), rtol=1e-6)
+    fd2 = (sigmoid_output(x + h, yg, 2.0) - sigmoid_output(x - h, yg, 2.0)) / (2 * h)
+    assert not np.allclose(fd2, sigmoid_slope_factor(x, yg, 2.0), rtol=1e-3)
+
+
+def test_paired_intervals_cover_a_known_difference_at_the_stated_rate():
+    rng = np.random.default_rng(7)
+    trials, n, difference = 2000, 8, 0.3
+    covered, widths_paired, widths_unpaired = 0, [], []
+    for _ in range(trials):
+        shared = rng.normal(0, 5.0, n)  # the seed's draw, common to both controllers
+        a = shared + difference + rng.normal(0, 1.0, n)
+        b = shared + rng.normal(0, 1.0, n)
+        _, low, high = paired_interval(a, b)
+        covered += low <= difference <= high
+        widths_paired.append(high - low)
+        _, la, ha = t_interval(a)
+        widths_unpaired.append(ha - la)
+    # 95 % +- 3 binomial standard deviations of 2000 trials
+    assert abs(covered / trials - 0.95) < 3 * math.sqrt(0.95 * 0.05 / trials)
+    assert np.mean(widths_paired) < 0.3 * np.mean(widths_unpaired)
+
+
+def _table(nn, ctc, smc):
+    return {"gaussian": {label: [{"rms_joint_error_rad": v} for v in values]
+                         for label, values in (("nn", nn), ("ctc", ctc), ("smc", smc))}}
+
+
+def test_verdicts_come_from_the_paired_interval_and_no_data_is_never_supported():
+    base = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    better = _table(base - 0.1 + [0.01, -0.01, 0.0, 0.02, -0.02], base, base + 1)
+    a = C.values(better, "gaussian", "nn", "rms_joint_error_rad")
+    assert C.compare(a, C.values(better, "gaussian", "ctc", "rms_joint_error_rad"),
+                     False).verdict == "supported"
+    assert C.compare(C.values(better, "gaussian", "smc", "rms_joint_error_rad"), a,
+                     False).verdict == "contradicted"
+    noisy = C.compare(base + [0.5, -0.6, 0.4, -0.5, 0.1], base, False)
+    assert noisy.verdict == "not resolved at 5 seeds"
+    assert C.compare(None, base, False).verdict == "not resolved (no data)"
+    failed = {"gaussian": {c: [{"error": "boom"}] for c in ("nn", "ctc", "smc")}}
+    assert C.values(failed, "gaussian", "nn", "rms_joint_error_rad") is None
+    assert C.combine([]) == "not resolved (no data)"
+    assert C.summary({}) == "not resolved (no data)"
+    assert C.compare([1.0], [1.005], True).verdict.startswith("not resolved (equal")
+    assert C.compare([1.0], [2.0], True).verdict == "supported"
+    assert C.compare([math.inf], [2.0], True).verdict == "contradicted"  # diverged
+
+
+def test_constant_speed_servos_move_at_most_60_deg_s_reach_their_targets_and_fk_matches(
+        prototype_robot):
+    start, end = (0.175, 0.101, 0.0), (0.215, 0.101, 0.0)
+    q_start = prototype_robot.inverse_kinematics(start)
+    q_end = prototype_robot.inverse_kinematics(end)
+    times, q = slewing_angles(q_start, q_end, SERVO_SPEED, 1000.0)
+    speed = np.abs(np.diff(q, axis=0)) / np.diff(times)[:, None]
+    assert speed.max() <= math.radians(60.0) * (1 + 1e-9)
+    assert np.allclose(q[-1], q_end, atol=1e-12) and np.allclose(q[0], q_start)
+    assert speed[0].min() == pytest.approx(math.radians(60.0))  # every servo starts at once
+    poses = forward_poses(prototype_robot, q, start)
+    # the FK poses give back the servo angles through the closed-form IK
+    for k in range(0, len(q), 25):
+        assert np.allclose(prototype_robot.inverse_kinematics(poses[k]), q[k], atol=1e-9)
+    readings = line_experiment(pulses=lambda angles: np.rint(1500 + 10 * np.degrees(angles)),
+                               duration=0.3)
+    servo = readings[1]
+    assert np.allclose(servo.q_active, q) and np.allclose(servo.pose, poses)
+    assert np.allclose(servo.line_deviation(start, end), np.abs(poses[:, 1] - 0.101))
+    assert servo.line_deviation(start, end).max() > 1e-4  # unsynchronised: off the line
+    assert readings[0].line_deviation(start, end).max() < 1e-6
+    assert np.array_equal(servo.pulses_us, np.rint(1500 + 10 * np.degrees(q)))
+
+
+def test_reproduce_on_a_short_horizon_writes_every_section(tmp_path, capsys):
     out = tmp_path / "study"
-    assert main(["reproduce", "--out", str(out), "--duration", "0.02"]) == 0
+    assert main(["reproduce", "--out", str(out), "--duration", "0.05", "--seeds", "2"]) == 0
     printed = capsys.readouterr().out
-    assert "[15/15]" in printed
-    table = json.loads((out / "metrics.json").read_text())
-    assert set(table) == set(scenarios())
-    for rows in table.values():
-        assert set(rows) == {"ctc", "smc", "nn"}
-        for m in rows.values():
-            # per-step timings (median below p99), not one whole-loop average
-            assert m["step_time_median_us"] < m["step_time_p99_us"]
-    assert finite_metrics(table)
-    figures = sorted(p.name for p in out.glob("*.png"))
-    assert len(figures) == 20
+    data = json.loads((out / "metrics.json").read_text())
+    assert data["failed"] == [] and finite_metrics(data)
+    assert set(data["cases"]) == set(cases())
+    for name, case in cases().items():
+        assert set(data["cases"][name]) == set(case.labels)
+        for runs in data["cases"][name].values():
+            assert len(runs) == (2 if case.seeded else 1)
+    assert set(data["cases"]["gaussian"]) == set(CONTROLLER_ORDER + ABLATIONS)
+    assert "transient_convergence_time_s" in data["cases"]["gaussian_initial_error"]["nn"][0]
+    clip = data["hardware"]["torque clipped at 0.5 N m"]
+    assert all(m["max_abs_torque_Nm"] <= 0.5 for runs in clip.values() for m in runs)
     for (scenario, quantity) in PAPER_FIGURES:
         assert (out / f"{scenario}_{quantity}.png").stat().st_size > 10_000
+    assert (out / "line_experiment.png").stat().st_size > 10_000
     report = (out / "REPORT.md").read_text()
-    assert report.count("| gaussian |") == 3 and "paper figure 11" in report
-    assert "controller step median / p99 [us]" in report
-    assert "Plant and model are the paper profile" not in report
-    assert "masses and inertias are 20 % above or below the model's" in report
+    for heading in ("## The paper's claims", "## Ablations", "## Actuators and sensors",
+                    "## The line experiment", "paper figure 11"):
+        assert heading in report
     for claim in ("1. *The proposed (NN) controller has the smallest tracking error*",
-                  "2. *Quicker convergence", "3. *Lower peak torques", "4. *NN average"):
+                  "2. *Quicker convergence", "3. *Lower peak torques", "4. *NN average",
+                  "5. *The NN takes less computational time"):
         assert claim in report
+    assert "K_p0 = 500, K_v0 = 50" in report and "not resolved at 2 seeds" in report
+    assert "| gaussian | NN | " in report and "| constant-speed servos |" in report
+    assert "[" in report.split("| gaussian | NN | ")[1].split("\n")[0]  # an interval
+    assert "[211/" not in printed and "wrote" in printed
 
 
-def _row(rms, converge, peak, percent, of_range=0.05):
-    return {"rms_joint_error_rad": rms, "convergence_time_s": converge,
-            "max_abs_torque_first_500ms_Nm": peak, "average_percentage_error": [percent] * 3,
-            "average_percentage_error_of_range": [of_range, 2 * of_range, None]}
-
-
-def test_claims_follow_the_numbers():
-    table = {
-        "gaussian": {"ctc": _row(3.0, 0.3, 1.0, 0.1), "smc": _row(1.0, 0.2, 2.0, 0.1),
-                     "nn": _row(2.0, 0.1, 0.5, 2.0)},
-        "initial_error": {"ctc": _row(2.0, 0.3, 1.0, 0.1), "smc": _row(2.01, 0.2, 2.0, 0.1),
-                          "nn": _row(1.0, 0.1, 0.5, 0.5)},
-    }
-    lines = claims(table)
-    assert "**partly**" in lines[0] and "gaussian: SMC < NN < CTC" in lines[0]
-    assert "initial_error: NN < CTC = SMC" in lines[0]  # within 1 %
-    assert "**supported**" in lines[1] and "**supported**" in lines[2]
-    assert "**partly**" in lines[3]  # 2 % in the gaussian case
-    # claim 4 says which definition its verdict uses, and gives the other one too
-    assert "with the error taken as 100 mean|e_i| / mean|q_d,i|" in lines[3]
-    assert "100 mean|e_i| / (max q_d,i - min q_d,i): gaussian 0.1 %" in lines[3]
-    table["gaussian"]["nn"]["max_abs_torque_first_500ms_Nm"] = 3.0
-    assert "**contradicted**" in claims(table)[2]
-
-
-def test_finite_metrics_sees_null_and_failed_runs():
-    good = {"a": 1.0, "b": [1.0, 2.0, 3.0], "controller": "nn"}
-    assert finite_metrics({"s": {"nn": good}})
-    assert not finite_metrics({"s": {"nn": {**good, "b": [1.0, None, 3.0]}}})
-    assert not finite_metrics({"s": {"nn": {**good, "a": float("nan")}}})
-    assert not finite_metrics({"s": {"nn": {"controller": "nn", "error": "boom"}}})
+def test_reproduce_with_every_run_failing_resolves_nothing_and_exits_nonzero(tmp_path, capsys):
+    # 1e9 s at 1 kHz is more instants than a time grid may hold: every run is refused
+    assert main(["reproduce", "--out", str(tmp_path), "--duration", "1e9", "--seeds", "2"]) == 1
+    assert "run(s) failed" in capsys.readouterr().err
+    report = (tmp_path / "REPORT.md").read_text()
+    claims_text = report.split("1. *The proposed")[1].split("## Ablations")[0]
+    assert "**supported**" not in claims_text and "(supported)" not in claims_text
+    assert claims_text.count("not resolved (no data)") >= 5
+    assert not finite_metrics(json.loads((tmp_path / "metrics.json").read_text()))
 
 
 def test_one_failing_run_is_reported_in_its_row_not_fatal(tmp_path, monkeypatch):
-    real_run, real_scenarios = study.run, study.scenarios
+    real = study.run_one
 
-    def run(scenario):
-        if (scenario.name, scenario.controller) == ("gaussian", "smc"):
+    def run_one(scenario, initial_error=None):
+        if (scenario.name, scenario.controller, scenario.seed) == ("gaussian", "smc", 1):
+            from rrr_pin.sim import SimulationError
+
             raise SimulationError("the state diverged (non-finite)", 0.0123, "diverged")
-        return real_run(scenario)
+        return real(scenario, initial_error)
 
-    monkeypatch.setattr(study, "run", run)
-    monkeypatch.setattr(study, "scenarios", lambda duration: {
-        k: v for k, v in real_scenarios(duration).items() if k in ("gaussian", "initial_error")})
+    monkeypatch.setattr(study, "run_one", run_one)
     logged = []
-    table = study.reproduce(tmp_path, duration=0.02, log=logged.append)
-    assert table["gaussian"]["smc"] == {"controller": "smc", "scenario": "gaussian",
-                                        "error": "the state diverged (non-finite) at "
-                                                 "t = 0.0123 s"}
-    assert "rms_joint_error_rad" in table["gaussian"]["nn"]  # the others ran
+    data = study.reproduce(tmp_path, duration=0.02, seeds=2, log=logged.append)
+    assert data["failed"] == ["gaussian/smc/seed 1"]
+    assert "rms_joint_error_rad" in data["cases"]["gaussian"]["nn"][1]  # the others ran
     assert any("failed: the state diverged" in line for line in logged)
     report = (tmp_path / "REPORT.md").read_text()
     assert "| gaussian | SMC | failed: the state diverged (non-finite) at t = 0.0123 s |" in report
-    assert "Runs that failed are left out of these checks: gaussian/smc." in report
-    assert not finite_metrics(table)
-    json.loads((tmp_path / "metrics.json").read_text())
+    assert "NN - SMC = no data (not resolved (no data))" in report
+    assert not finite_metrics(data)
 
 
 def test_plots_keep_the_chosen_matplotlib_backend(paper_robot):

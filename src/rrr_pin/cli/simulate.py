@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from .common import add_profile_options, progress_printer
 
 
@@ -18,7 +20,9 @@ def _scenario(args):
                     seed=args.seed, model_error=args.model_error,
                     initial_error=args.initial_error, duration=args.duration,
                     control_rate=args.rate, substeps=args.substeps,
-                    torque_limit=args.torque_limit,
+                    torque_limit=args.torque_limit, saturation=args.saturation,
+                    measurement_noise=args.measurement_noise, encoder_bits=args.encoder_bits,
+                    velocity=args.velocity, velocity_cutoff=args.velocity_cutoff,
                     gains=paper_initial_gains(disturbed) if neural else {})
 
 
@@ -77,6 +81,9 @@ def _simulate(args) -> int:
     print(f"RMS joint error {metric['rms_joint_error_rad']:.4g} rad, max "
           f"{metric['max_joint_error_rad']:.4g} rad; RMS pose error "
           f"{metric['rms_pose_error_m']:.4g} m; max |tau| {metric['max_abs_torque_Nm']:.4g} N m")
+    if scenario.torque_limit is not None:
+        print(f"{metric['saturated_steps']} control steps saturated at "
+              f"{scenario.torque_limit:g} N m ({scenario.saturation})")
     print(f"wrote {out}/metrics.json, result.npz and {len(plots.FIGURES)} figures")
     return 0
 
@@ -84,8 +91,10 @@ def _simulate(args) -> int:
 def add_simulate(sub) -> None:
     """Declare `rrr-pin simulate`; its choices are the library's registries."""
     from ..control import CONTROLLERS
+    from ..sim.actuators import SATURATION_MODES
     from ..sim.disturbance import DISTURBANCES
     from ..sim.scenario import TRAJECTORIES
+    from ..sim.sensors import DEFAULT_CUTOFF, VELOCITY_SOURCES
 
     parser = sub.add_parser("simulate", help="one closed-loop run: metrics.json and figures")
     add_profile_options(parser)
@@ -104,22 +113,45 @@ def add_simulate(sub) -> None:
     parser.add_argument("--substeps", type=int, default=1, metavar="N",
                         help="RK4 steps per control period (default 1)")
     parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
-                        help="stop the run when |tau| exceeds this [N m] (default: no limit)")
+                        help="actuator torque limit [N m] (default: no limit)")
+    parser.add_argument("--saturation", choices=SATURATION_MODES, default="stop",
+                        help="above the limit: stop the run, or clip the torque and go on")
+    parser.add_argument("--measurement-noise", type=float, default=0.0, metavar="RAD",
+                        help="std of Gaussian noise on the measured joint angles [rad]")
+    parser.add_argument("--encoder-bits", type=int, default=None, metavar="B",
+                        help="quantise the measured angles on 2 pi / 2^B [rad]")
+    parser.add_argument("--velocity", choices=VELOCITY_SOURCES, default="raw",
+                        help="measured velocity: the plant's (raw), differences of the "
+                             "measured angles, or those low-pass filtered")
+    parser.add_argument("--velocity-cutoff", type=float, default=DEFAULT_CUTOFF, metavar="HZ",
+                        help=f"cutoff of --velocity filtered [Hz] (default {DEFAULT_CUTOFF:g})")
     parser.add_argument("--out", default="out", metavar="DIR", help="output folder")
     parser.set_defaults(handler=_simulate)
 
 
 def _reproduce(args) -> int:
+    from ..servo.calibration import Calibration
     from ..study.paper import reproduce
 
-    reproduce(args.out, duration=args.duration)
+    calibration = Calibration.load()
+    data = reproduce(args.out, duration=args.duration, seeds=args.seeds,
+                     pulses=calibration.pulses_us)
+    if data["failed"]:
+        print(f"rrr-pin reproduce: {len(data['failed'])} run(s) failed (see REPORT.md): "
+              + ", ".join(data["failed"][:5]), file=sys.stderr)
+        return 1
     return 0
 
 
 def add_reproduce(sub) -> None:
     """Declare `rrr-pin reproduce`."""
+    from ..study.cases import DEFAULT_SEEDS
+
     parser = sub.add_parser("reproduce", help="the paper's study: figures and REPORT.md")
     parser.add_argument("--out", default="results", metavar="DIR", help="output folder")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time per run [s] (default: the paper's 6.3 s)")
+    parser.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, metavar="N",
+                        help=f"seeds per disturbed case (default {DEFAULT_SEEDS}); the "
+                             "claims are judged on paired differences over them")
     parser.set_defaults(handler=_reproduce)

@@ -9,9 +9,11 @@ from ..errors import as_scalar
 
 SETTLING_TIME = 1.0
 """Default start [s] of the 'after settling' window for the max-error metric."""
-CONVERGENCE_FRACTION = 0.05
-"""`convergence_time_s` is when the largest joint error last exceeds this fraction of its
-peak over the run [s]."""
+CONVERGENCE_FRACTION = 0.1
+"""`convergence_time_s` is when the error envelope enters, for good, the band of this
+fraction of its start (see `convergence_time`)."""
+ENVELOPE_WINDOW = 0.02
+"""Length of the moving RMS window of the error envelope [s]."""
 
 
 def _rms(a, axis=None):
@@ -33,11 +35,68 @@ def _nan_statistic(function, values, *args):
     return float(function(finite, *args)) if len(finite) else float("nan")
 
 
-def _convergence_time(time, e) -> float:
-    """When the largest joint error last exceeds CONVERGENCE_FRACTION of its peak [s]."""
-    worst = np.max(np.abs(e), axis=1)
-    above = np.nonzero(worst > CONVERGENCE_FRACTION * worst.max())[0]
-    return float(time[min(above[-1] + 1, len(time) - 1)]) if len(above) else 0.0
+def error_envelope(time, e, window: float = ENVELOPE_WINDOW) -> np.ndarray:
+    """Return the envelope (N,) [rad] of joint errors e (N, 3) [rad]: the RMS over the
+    trailing `window` [s] of the largest |e_i| at each instant (fewer samples at the start)."""
+    worst = np.max(np.abs(np.asarray(e, dtype=float)), axis=1)
+    steps = max(1, int(round(window / (time[1] - time[0])))) if len(time) > 1 else 1
+    sums = np.concatenate([[0.0], np.cumsum(worst**2)])
+    index = np.arange(len(worst))
+    first = np.maximum(0, index - steps + 1)
+    return np.sqrt((sums[index + 1] - sums[first]) / (index + 1 - first))
+
+
+def convergence_time(time, e, threshold: float, window: float = ENVELOPE_WINDOW) -> float:
+    """Return the first time [s] from which the error envelope (`error_envelope`) stays
+    below `threshold` [rad] to the end of the run; NaN if it is above it at the end.
+
+    Under noise this is the time the error enters its band for good, not the last
+    crossing of a noisy sample; a threshold under the noise floor gives NaN, not a number.
+    """
+    envelope = error_envelope(time, e, window)
+    above = np.nonzero(envelope >= threshold)[0]
+    if not len(above):
+        return float(time[0])
+    return float(time[above[-1] + 1]) if above[-1] + 1 < len(time) else float("nan")
+
+
+def convergence_threshold(e) -> float:
+    """Return the band [rad] of `convergence_time_s`: CONVERGENCE_FRACTION of the largest
+    initial joint error |e_i(0)|, or of the largest error when the run starts on the
+    reference."""
+    e = np.abs(np.asarray(e, dtype=float))
+    start = float(np.max(e[0]))
+    return CONVERGENCE_FRACTION * (start if start > 0 else float(np.max(e)))
+
+
+def transient_convergence_time(time, e, e_baseline) -> float:
+    """Return `convergence_time` [s] of the transient e - e_baseline [rad], both (N, 3) from
+    runs of the same seed with and without the initial error, in the band
+    `convergence_threshold(e)`: the shared disturbance cancels, the decay of the initial
+    error stays."""
+    e = np.asarray(e, dtype=float)
+    return convergence_time(time, e - np.asarray(e_baseline, dtype=float),
+                            convergence_threshold(e))
+
+
+def torque_activity(time, tau) -> dict:
+    """Return how busy the actuators are, from torques tau (N, 3) [N m] at instants [s]:
+    total variation sum |Delta tau| [N m] (over steps and joints), RMS torque rate
+    |Delta tau| / dt [N m/s], and the fraction of consecutive nonzero Delta tau of a joint
+    that flip sign (chattering: 1 is a torque that zig-zags every step, ~0.5 white noise)."""
+    tau = np.asarray(tau, dtype=float)
+    delta = np.diff(tau, axis=0)
+    if len(delta) == 0:
+        return {"torque_total_variation_Nm": 0.0, "rms_torque_rate_Nm_s": 0.0,
+                "torque_sign_flip_fraction": float("nan")}
+    dt = np.diff(np.asarray(time, dtype=float))[:, None]
+    products = delta[1:] * delta[:-1]
+    moving = products != 0
+    flips = float(np.count_nonzero(products < 0) / np.count_nonzero(moving)) \
+        if np.any(moving) else float("nan")
+    return {"torque_total_variation_Nm": float(np.sum(np.abs(delta))),
+            "rms_torque_rate_Nm_s": float(_rms(delta / dt)),
+            "torque_sign_flip_fraction": flips}
 
 
 def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") -> dict:
@@ -51,6 +110,9 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
     100 mean_t |e_i| / mean_t |q_d,i| [%] (None if q_d,i is identically zero); that
     depends on where theta = 0 is, so `average_percentage_error_of_range` gives
     100 mean_t |e_i| / (max_t q_d,i - min_t q_d,i) [%] as well (None for a joint at rest).
+    `convergence_time_s` is `convergence_time` with the band `convergence_threshold`
+    (None if the envelope ends above it); the torque activity metrics are
+    `torque_activity`; `saturated_steps` counts the control steps whose command was clipped.
     Step times [us] are the median and 99th percentile of the timed steps (NaN entries of
     `step_time` are steps that were not timed).
     """
@@ -64,7 +126,7 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
     settled = result.time >= settling_time
     if not np.any(settled):
         settled = np.ones_like(result.time, dtype=bool)
-    converged_at = _convergence_time(result.time, e)
+    threshold = convergence_threshold(e)
     step_us = np.asarray(result.step_time, dtype=float) * 1e6
     info = result.info
     values = {
@@ -80,7 +142,8 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
         "max_joint_error_after_settling_rad": float(np.max(np.abs(e[settled]))),
         "max_joint_error_after_settling_per_joint_rad": np.max(np.abs(e[settled]),
                                                                axis=0).tolist(),
-        "convergence_time_s": float(converged_at),
+        "convergence_threshold_rad": threshold,
+        "convergence_time_s": convergence_time(result.time, e, threshold),
         "average_percentage_error": np.divide(
             100 * mean_abs_e, mean_abs_q_d, out=np.full(3, np.nan),
             where=mean_abs_q_d > 0).tolist(),
@@ -94,6 +157,8 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
         "max_abs_torque_per_joint_Nm": np.max(np.abs(result.tau), axis=0).tolist(),
         "max_abs_torque_first_500ms_Nm": float(np.max(np.abs(result.tau[result.time <= 0.5]))),
         "rms_torque_Nm": float(_rms(result.tau)),
+        **torque_activity(result.time, result.tau),
+        "saturated_steps": int(info.get("saturated_steps", 0)),
         "step_time_median_us": _nan_statistic(np.median, step_us),
         "step_time_p99_us": _nan_statistic(np.percentile, step_us, 99),
     }

@@ -8,8 +8,10 @@ from ..control import CONTROLLERS
 from ..errors import InvalidInput, InvalidType, as_scalar
 from ..model.params import PROFILES, profile
 from ..model.robot import Robot
+from .actuators import SATURATION_MODES
 from .disturbance import DISTURBANCES
 from .metrics import metrics
+from .sensors import DEFAULT_CUTOFF, SensorModel
 from .simulation import simulate
 from .trajectory import circle, line
 
@@ -32,7 +34,12 @@ class Scenario:
         duration: simulated time [s]; None for the trajectory's own duration.
         control_rate: [Hz]. substeps: RK4 steps per control period.
         gains: keyword arguments of the controller (e.g. {"kp0": 500.0} for "nn").
-        torque_limit: None, or the |tau| [N m] above which the run stops with an error.
+        torque_limit: None, or the actuators' limit on |tau| [N m].
+        saturation: "stop" (a command above the limit ends the run with an error) or
+            "clip" (the actuators deliver the clipped torque and the run goes on).
+        measurement_noise, encoder_bits, velocity, velocity_cutoff: the joint sensors
+            (`rrr_pin.sim.sensors.SensorModel`: noise [rad], bits, "raw" / "difference" /
+            "filtered", cutoff [Hz]).
         name: label for reports.
     """
 
@@ -48,6 +55,11 @@ class Scenario:
     substeps: int = 1
     gains: dict = field(default_factory=dict)
     torque_limit: float | None = None
+    saturation: str = "stop"
+    measurement_noise: float = 0.0
+    encoder_bits: int | None = None
+    velocity: str = "raw"
+    velocity_cutoff: float = DEFAULT_CUTOFF
     name: str = ""
 
     def __post_init__(self):
@@ -65,6 +77,10 @@ class Scenario:
             as_scalar("scenario.duration", self.duration, above=0.0, unit="s")
         if self.torque_limit is not None:
             as_scalar("scenario.torque_limit", self.torque_limit, above=0.0, unit="N m")
+        if self.saturation not in SATURATION_MODES:
+            raise InvalidInput("scenario.saturation", self.saturation,
+                               f"one of {', '.join(SATURATION_MODES)}")
+        self.sensors  # noqa: B018 (checks the sensor fields)
         if not isinstance(self.gains, dict):
             raise InvalidType("scenario.gains", self.gains, "a table of controller arguments")
 
@@ -73,6 +89,13 @@ class Scenario:
         """The name, or a label made of the trajectory, disturbance and errors."""
         return self.name or (f"{self.trajectory}-{self.disturbance}"
                              f"-err{self.model_error:+g}-init{self.initial_error:g}")
+
+    @property
+    def sensors(self) -> SensorModel | None:
+        """The joint sensors of the case; None when the controller sees the plant's state."""
+        model = SensorModel(self.measurement_noise, self.encoder_bits, self.velocity,
+                            self.velocity_cutoff)
+        return None if model.ideal else model
 
     def to_dict(self) -> dict:
         """Return the fields as a plain dict (TOML/JSON friendly)."""
@@ -117,6 +140,6 @@ def run(scenario: Scenario, progress=None, model_params=None):
         control_rate=scenario.control_rate, substeps=scenario.substeps,
         disturbance=DISTURBANCES[scenario.disturbance], seed=scenario.seed,
         initial_error=scenario.initial_error, torque_limit=scenario.torque_limit,
-        progress=progress,
+        saturation=scenario.saturation, sensors=scenario.sensors, progress=progress,
     )
     return result, metrics(result, scenario=scenario.label)

@@ -15,7 +15,7 @@ when it can serve.
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from numbers import Integral
 
 import numpy as np
@@ -32,7 +32,9 @@ from ..errors import (
 from ..fast.kernels import OK
 from ..fast.loop import closed_loop, loop_ready
 from ..model.robot import fast_terms_of
+from .actuators import apply_limit, check_saturation
 from .result import SimulationError, SimulationResult
+from .sensors import SensorModel
 from .trajectory import Reference, sample, time_grid
 
 TIMED_STEPS = 100
@@ -56,12 +58,20 @@ class _Run:
     dt_control: float  # [s]
     substeps: int
     torque_limit: float | None
+    saturation: str = "stop"
+    sensors: SensorModel | None = None
+    seed: int = 0
 
 
-def compiled_loop_unavailable(plant, controller, zero_order_hold=True) -> str | None:
+def compiled_loop_unavailable(plant, controller, zero_order_hold=True, saturation="stop",
+                              sensors=None) -> str | None:
     """Return why the compiled loop cannot run `controller` on `plant`, or None if it can."""
     if not zero_order_hold:
         return "the compiled loop holds the torque over each control step (zero_order_hold)"
+    if saturation != "stop":
+        return f"the compiled loop has no torque saturation {saturation!r} (only 'stop')"
+    if sensors is not None and not sensors.ideal:
+        return "the compiled loop has no sensor model (noise, encoder grid, velocity source)"
     cls = type(controller)
     if getattr(cls, "compiled_law", None) is None:
         overrides = law_overrides(cls)
@@ -77,7 +87,8 @@ def compiled_loop_unavailable(plant, controller, zero_order_hold=True) -> str | 
 
 def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.0,
              substeps=1, disturbance=None, seed=0, initial_error=0.0, zero_order_hold=True,
-             torque_limit=None, compiled=None, progress=None) -> SimulationResult:
+             torque_limit=None, saturation="stop", sensors=None, compiled=None,
+             progress=None) -> SimulationResult:
     """Run `controller` on `plant` along `trajectory` and return the sampled result.
 
     Args:
@@ -92,7 +103,14 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         seed: seed of the disturbance's random generator (an integer >= 0).
         initial_error: q_a(0) - q_d(0) [rad], scalar or (3,).
         zero_order_hold: False evaluates the control law at every RK4 stage.
-        torque_limit: if set, |tau| above it [N m] stops the run with `SimulationError`.
+        torque_limit: None, or the actuators' limit on |tau| per joint [N m].
+        saturation: what a command above `torque_limit` does (`rrr_pin.sim.actuators`):
+            "stop" ends the run with `SimulationError`, "clip" delivers the clipped torque
+            and goes on (the physical one); `result.tau` is the delivered torque and
+            `result.info["saturated_steps"]` counts the control steps that were clipped.
+        sensors: None (the controller sees the plant's state) or a
+            `rrr_pin.sim.sensors.SensorModel` (noise, encoder grid, velocity source); its
+            noise is seeded from `seed` by a generator of its own.
         compiled: None runs the compiled loop when it can serve (our own laws, zero-order
             hold, plain Robots), True requires it (`CompiledLoopUnavailable` says why not),
             False runs the Python loop.
@@ -109,12 +127,14 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     check_controller(controller)
     if compiled not in (None, True, False):
         raise InvalidInput("compiled", compiled, "None (choose), True or False")
-    reason = compiled_loop_unavailable(plant, controller, zero_order_hold) if compiled \
-        is not False else "compiled=False"
+    _check_actuators_and_sensors(saturation, torque_limit, sensors, zero_order_hold)
+    reason = compiled_loop_unavailable(plant, controller, zero_order_hold, saturation,
+                                       sensors) if compiled is not False else "compiled=False"
     if compiled and reason is not None:
         raise CompiledLoopUnavailable(f"compiled=True, but {reason}")
     run = _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
                    initial_error, torque_limit)
+    run.saturation, run.sensors, run.seed = saturation, sensors, int(seed)
     controller.reset(run.pose0)
     logs = _compiled_loop(plant, controller, run) if reason is None else None
     ran_compiled = logs is not None
@@ -137,6 +157,10 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         "zero_order_hold": bool(zero_order_hold),
         "compiled_loop": ran_compiled,
         "initial_error_rad": run.initial_error.tolist(),
+        "torque_limit_Nm": None if torque_limit is None else float(torque_limit),
+        "saturation": saturation,
+        "saturated_steps": int(logs.get("saturated_steps", 0)),
+        "sensors": None if sensors is None else asdict(sensors),
     }
     ref = run.ref
     return SimulationResult(
@@ -144,6 +168,17 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         pose=logs["pose"], pose_desired=ref.pose, tau=logs["tau"], disturbance=run.disturbance,
         gains=logs["gains"], step_time=logs["step_time"], info=info,
     )
+
+
+def _check_actuators_and_sensors(saturation, torque_limit, sensors, zero_order_hold):
+    """Raise InvalidInput for a saturation mode or sensor model `simulate` cannot run."""
+    check_saturation(saturation, torque_limit)
+    if sensors is not None and not isinstance(sensors, SensorModel):
+        raise InvalidInput("sensors", sensors, "None or a rrr_pin.sim.sensors.SensorModel")
+    if not zero_order_hold and (saturation != "stop" or (sensors is not None
+                                                         and not sensors.ideal)):
+        raise InvalidInput("zero_order_hold", zero_order_hold, "True when the torque is "
+                           "clipped or the state is measured by sensors (a sampled loop)")
 
 
 def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
@@ -270,6 +305,8 @@ def _python_loop(plant, controller, run: _Run, zero_order_hold, trajectory, prog
     out = {k: np.zeros((n, 3)) for k in ("q_a", "dq_a", "pose", "tau")}
     gain_log = {k: np.zeros((n, 3)) for k in controller.gains}
     step_time = np.zeros(n)
+    saturated = 0
+    sensor = None if run.sensors is None else run.sensors.sensor(run.dt_control, run.seed)
     body = _Plant(plant, run.pose0)
     dt = run.dt_control / run.substeps
     report_every = max(1, n // 20)
@@ -277,19 +314,19 @@ def _python_loop(plant, controller, run: _Run, zero_order_hold, trajectory, prog
     try:
         for k in range(n):
             t = ref.time[k]
+            q_seen, dq_seen = (q, dq) if sensor is None else sensor.measure(q, dq)
             started = _time.perf_counter()
-            tau = _command(controller, q, dq, ref.q[k], ref.dq[k], ref.ddq[k])
+            tau = _command(controller, q_seen, dq_seen, ref.q[k], ref.dq[k], ref.ddq[k])
             gains = controller.gains  # the gains tau was computed with
-            controller.update(q, dq, ref.q[k], ref.dq[k], run.dt_control)
+            controller.update(q_seen, dq_seen, ref.q[k], ref.dq[k], run.dt_control)
             step_time[k] = _time.perf_counter() - started
+            tau, clipped = apply_limit(tau, run.torque_limit, run.saturation, t)
+            saturated += clipped
             out["q_a"][k], out["dq_a"][k], out["tau"][k] = q, dq, tau
             body.pose = plant.forward_kinematics(q, guess=body.pose)
             out["pose"][k] = body.pose
             for name, value in gains.items():
                 gain_log[name][k] = value
-            if run.torque_limit is not None and np.max(np.abs(tau)) > run.torque_limit:
-                raise SimulationError(f"torque {np.round(tau, 3)} N m exceeds the limit "
-                                      f"{run.torque_limit:g} N m", t, "torque_limit")
             if progress is not None and k % report_every == 0 and k < n - 1:
                 progress(k / (n - 1))
             if k == n - 1:
@@ -308,7 +345,7 @@ def _python_loop(plant, controller, run: _Run, zero_order_hold, trajectory, prog
             raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
                                         f" in the plant at t = {t:.4f} s") from exc
         raise SimulationError(f"the plant lost its assembly ({exc})", t, "diverged") from exc
-    out["gains"], out["step_time"] = gain_log, step_time
+    out["gains"], out["step_time"], out["saturated_steps"] = gain_log, step_time, saturated
     return out
 
 

@@ -1,5 +1,6 @@
-"""The paper's study (`rrr-pin reproduce`) and its figures."""
+"""The paper's study (`rrr-pin reproduce`): its cases, claims, sections and figures."""
 
-from .paper import reproduce, scenarios
+from .cases import cases
+from .paper import reproduce
 
-__all__ = ["reproduce", "scenarios"]
+__all__ = ["cases", "reproduce"]

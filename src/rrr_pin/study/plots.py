@@ -125,6 +125,34 @@ def plot_mechanism(robot, poses, ax=None):
     return ax.figure
 
 
+def plot_line_experiment(readings, title: str = ""):
+    """The line experiment (`rrr_pin.study.line`): platform paths [mm] against the line,
+    phi [deg] and, where given, the servo pulse widths [us] over time, per reading."""
+    plt = _pyplot()
+    with_pulses = [r for r in readings if r.pulses_us is not None]
+    fig, axes = plt.subplots(1, 2 + bool(with_pulses), figsize=(5 * (2 + bool(with_pulses)), 4))
+    first = readings[0]
+    ends = first.pose[[0, -1], :2] * 1e3
+    axes[0].plot(ends[:, 0], ends[:, 1], "k:", linewidth=2.5, label="straight line")
+    for k, r in enumerate(readings):
+        axes[0].plot(1e3 * r.pose[:, 0], 1e3 * r.pose[:, 1], color=f"C{k}", label=r.name)
+        axes[1].plot(r.time, np.degrees(r.pose[:, 2]), color=f"C{k}", label=r.name)
+    for k, r in enumerate(with_pulses):
+        for i in range(3):
+            axes[2].plot(r.time, r.pulses_us[:, i], color=f"C{k}",
+                         linestyle=("-", "--", ":")[i], label=f"{r.name}, servo {i + 1}")
+    axes[0].set(xlabel="x [mm]", ylabel="y [mm]", title="platform centre (FK)")
+    axes[1].set(xlabel="t [s]", ylabel="phi [deg]", title="platform orientation")
+    if with_pulses:
+        axes[2].set(xlabel="t [s]", ylabel="pulse [us]", title="servo pulse trace")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title or "line P1 (17.5, 10.10) cm -> P2 (21.5, 10.10) cm, prototype")
+    fig.tight_layout()
+    return fig
+
+
 def save(fig, path: str | Path) -> Path:
     """Write `fig` as PNG at `path` and close it."""
     path = Path(path)

@@ -16,8 +16,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
+from ..sim.statistics import t_interval, wilson_interval
 from .run import load_results
 
 MAX_LEVELS = 12
@@ -30,30 +30,6 @@ SUMMARY_METRICS = ("rms_joint_error_rad", "max_joint_error_after_settling_rad", 
                    "max_abs_torque_Nm")
 """Metrics in the summary table and report."""
 REPORT_FILE, SUMMARY_FILE = "SWEEP.md", "summary.csv"
-
-
-def t_interval(values, confidence: float = 0.95) -> tuple[float, float, float]:
-    """Return (mean, low, high) of the Student-t interval of the mean; NaN bounds if n < 2."""
-    values = np.asarray(values, dtype=float)
-    n = len(values)
-    if n == 0:
-        return math.nan, math.nan, math.nan
-    mean = float(np.mean(values))
-    if n < 2:
-        return mean, math.nan, math.nan
-    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * np.std(values, ddof=1) / math.sqrt(n)
-    return mean, mean - float(half), mean + float(half)
-
-
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Return the Wilson score interval (low, high) of a success rate successes / n."""
-    if n == 0:
-        return math.nan, math.nan
-    z = stats.norm.ppf(0.5 + confidence / 2)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def levels(table) -> list[str]:

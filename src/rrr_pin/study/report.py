@@ -1,0 +1,186 @@
+"""REPORT.md of the study: the table of means with 95 % intervals, the paper's claims with
+paired verdicts and the paper's settings, the ablations, the actuator and sensor section,
+the line experiment and the figures."""
+
+from __future__ import annotations
+
+from . import claims as C
+from .cases import CONTROLLER_ORDER
+from .hardware import CLIP_LIMIT, HARDWARE_SEEDS
+from .line import SERVO_SPEED, line_summary
+
+TABLE = (("rms_joint_error_rad", "RMS e [mrad]", 1e3), ("max_joint_error_after_settling_rad",
+         "max e after 1 s [mrad]", 1e3),
+         ("max_abs_torque_first_500ms_Nm", "max |tau| first 0.5 s [N m]", 1.0),
+         ("convergence_time_s", "convergence [ms]", 1e3),
+         ("transient_convergence_time_s", "transient convergence [ms]", 1e3),
+         ("torque_total_variation_Nm", "torque TV [N m]", 1.0),
+         ("torque_sign_flip_fraction", "sign flips of dtau", 1.0),
+         ("step_time_median_us", "step median [us]", 1.0))
+HARDWARE_TABLE = (("rms_joint_error_rad", "RMS e [mrad]", 1e3),
+                  ("max_abs_torque_Nm", "max |tau| [N m]", 1.0),
+                  ("torque_total_variation_Nm", "torque TV [N m]", 1.0),
+                  ("torque_sign_flip_fraction", "sign flips of dtau", 1.0),
+                  ("rms_torque_rate_Nm_s", "RMS dtau/dt [N m/s]", 1.0),
+                  ("saturated_steps", "saturated steps", 1.0))
+
+
+def _table(rows_by_name: dict, columns, first: str) -> list[str]:
+    lines = [f"| {first} | controller | " + " | ".join(h for _, h, _ in columns) + " |",
+             "|" + "---|" * (len(columns) + 2)]
+    for name, rows in rows_by_name.items():
+        for label, runs in rows.items():
+            failed = [f"failed: {m['error']}" for m in runs if "error" in m]
+            failed += [f"diverged: {m['diverged']}" for m in runs if "diverged" in m]
+            if failed:
+                lines.append(f"| {name} | {label.upper()} | "
+                             f"{failed[0].replace('|', '/')} |" + " |" * (len(columns) - 1))
+                continue
+            table = {name: rows}
+            lines.append(f"| {name} | {label.upper()} | " + " | ".join(
+                C.mean_interval_text(C.values(table, name, label, key), scale)
+                for key, _, scale in columns) + " |")
+    return lines
+
+
+def _cell(table, name, label, key, scale=1.0, spec=".4g") -> str:
+    """One row's metric as "mean [95 % interval]"."""
+    return C.mean_interval_text(C.values(table, name, label, key), scale, spec)
+
+
+def _pair(table, case, a, b, key, deterministic, scale=1.0, unit=""):
+    """(verdict, text) of "a < b" in one case, the text naming the difference."""
+    c = C.compare(C.values(table, case, a, key), C.values(table, case, b, key), deterministic)
+    return c.verdict, f"{a.upper()} - {b.upper()} = {c.text(scale, unit)} ({c.verdict})"
+
+
+def _nn_beats_both(study, table, case, key, scale, unit) -> tuple[str, str]:
+    deterministic = not study[case].seeded
+    parts = [_pair(table, case, "nn", other, key, deterministic, scale, unit)
+             for other in ("ctc", "smc")]
+    return C.combine([v for v, _ in parts]), "; ".join(t for _, t in parts)
+
+
+def _claims(study, table, seeds) -> list[str]:
+    per_case = {name: _nn_beats_both(study, table, name, "rms_joint_error_rad", 1e3, "mrad")
+                for name in study}
+    lines = [f"1. *The proposed (NN) controller has the smallest tracking error* — "
+             f"**{C.summary({n: v for n, (v, _) in per_case.items()})}** over the cases "
+             "(paper: sections 4.1 and 4.2, no disturbance and Gaussian). Paired RMS joint "
+             "error differences:"]
+    lines += [f"   - {name} ({study[name].paper}): **{v}**; {t}"
+              for name, (v, t) in per_case.items()]
+    v, t = _nn_beats_both(study, table, "gaussian_initial_error",
+                          "transient_convergence_time_s", 1e3, "ms")
+    v0, t0 = _nn_beats_both(study, table, "initial_error", "convergence_time_s", 1e3, "ms")
+    lines.append(f"2. *Quicker convergence than CTC and SMC* — **{v}** in the paper's "
+                 f"setting ({study['gaussian_initial_error'].paper}). Convergence time: the "
+                 "first time the 20 ms RMS envelope of the largest joint error stays below "
+                 "10 % of the initial error; under the disturbance it is taken on the "
+                 "transient, e minus e of the same seed without the initial error, since "
+                 "CTC's own noise band (about 5 mrad) is half the initial error. " + t
+                 + f". Undisturbed ({study['initial_error'].paper}): **{v0}**; {t0}.")
+    v, t = _nn_beats_both(study, table, "gaussian", "max_abs_torque_first_500ms_Nm", 1.0,
+                          "N m")
+    lines.append(f"3. *Lower peak torques than CTC and SMC under disturbance* — **{v}** "
+                 f"({study['gaussian'].paper}; max |tau| over the first 0.5 s): {t}.")
+    per_case = {}
+    for name, case in study.items():
+        c = C.below(C.values(table, name, "nn", "average_percentage_error"), 1.0,
+                    not case.seeded)
+        per_case[name] = (c.verdict, f"{name}: "
+                          f"{_cell(table, name, 'nn', 'average_percentage_error')} % (of the "
+                          f"range: {_cell(table, name, 'nn', 'average_percentage_error_of_range')}"
+                          " %)")
+    lines.append(f"4. *NN average percentage error below 1 %* — "
+                 f"**{C.summary({n: v for n, (v, _) in per_case.items()})}**, the error "
+                 "taken as 100 mean|e_i| / mean|q_d,i| at the worst joint (mean [95 % "
+                 "interval]); against the range swept, 100 mean|e_i| / (max q_d,i - min "
+                 "q_d,i), in brackets: " + "; ".join(t for _, t in per_case.values()) + ".")
+    v, t = _nn_beats_both(study, table, "gaussian", "step_time_median_us", 1.0, "us")
+    lines.append(f"5. *The NN takes less computational time than CTC and SMC* (paper section "
+                 f"4.2) — **{v}**: median `compute` time per run, paired over the "
+                 f"{seeds} seeds of the gaussian case: {t}. All three laws read the same "
+                 "model terms M_hat, h_hat, which dominate the step.")
+    return lines
+
+
+def _ablations(study, table) -> list[str]:
+    lines = ["(a) **The sigmoid's reading** (15): printed (slope 2, the default) against "
+             "unit (slope 1, `NeuralGainTuning(slope=\"unit\")`), paired RMS error:"]
+    for name in ("gaussian", "gaussian_initial_error", "initial_error", "centre_start"):
+        det = not study[name].seeded
+        lines.append(f"   - {name}: "
+                     + _pair(table, name, "nn", "nn-unit", "rms_joint_error_rad", det, 1e3,
+                             "mrad")[1] + "; peak torque "
+                     + _pair(table, name, "nn", "nn-unit", "max_abs_torque_first_500ms_Nm",
+                             det, 1.0, "N m")[1])
+    lines.append("(b) **Doubling against tuning**: CTC with the NN's initial effective gains "
+                 "(K_p = 2 K_p0, K_v = 2 K_v0) against the NN:")
+    for name in ("gaussian", "gaussian_initial_error", "initial_error", "centre_start"):
+        det = not study[name].seeded
+        lines.append(f"   - {name}: "
+                     + _pair(table, name, "nn", "ctc-2x", "rms_joint_error_rad", det, 1e3,
+                             "mrad")[1] + "; against the paper's CTC: "
+                     + _pair(table, name, "ctc-2x", "ctc", "rms_joint_error_rad", det, 1e3,
+                             "mrad")[1])
+    lines.append("(c) **A large initial error** (the platform starts at the circle's centre, "
+                 "1 cm off): largest tanh argument slope Y_g |x| / 2 of the NN (above about 1 "
+                 "the sigmoid saturates): " + ", ".join(
+                     f"{label.upper()} "
+                     + _cell(table, "centre_start", label, "nn_tanh_argument_max", spec=".3g")
+                     for label in ("nn", "nn-unit")) + "; its rows are in the table above.")
+    return lines
+
+
+def report(study, data, readings, figures, seeds, seconds, paper_figures) -> str:
+    """Return the text of REPORT.md."""
+    table, hardware = data["cases"], data["hardware"]
+    lines = ["# rrr_pin: the paper's study, reproduced", "",
+             f"Produced by `rrr-pin reproduce --seeds {seeds}` in {seconds:.1f} s; every "
+             "number comes from the simulations of this run. The controller's model is the "
+             "paper profile (Table 1); the plant is too, except in the model_error rows "
+             "(the plant's masses and inertias are 20 % above or below the model's). 1 kHz "
+             "control with zero-order hold, RK4. Errors e = q_d - q_a. Disturbed cases run "
+             f"{seeds} seeds (the same seeds for every controller); their cells give the mean "
+             "and, in brackets, its 95 % Student-t interval. Undisturbed cases are one "
+             "deterministic run. Controllers: " + ", ".join(c.upper() for c in CONTROLLER_ORDER)
+             + " (the paper's), NN-UNIT (the sigmoid with slope 1) and CTC-2X (CTC with twice "
+             "the NN's initial gains). Step median: one `compute` call, re-timed at up to 100 "
+             "recorded states of each run.", ""]
+    lines += _table(table, TABLE, "case") + ["", "## The paper's claims against these "
+                                             "numbers", "",
+             "Each verdict comes from the paired differences (same seed, two controllers) "
+             "and their 95 % interval: **supported** when the interval lies on the claim's "
+             "side of 0, **contradicted** when on the other, **not resolved at N seeds** "
+             "when it holds 0.", ""]
+    lines += _claims(study, table, seeds)
+    lines += ["", "## Ablations", ""] + _ablations(study, table)
+    lines += ["", "## Actuators and sensors", "",
+              f"The gaussian case on {min(seeds, HARDWARE_SEEDS)} seeds with the actuators "
+              f"clipped at {CLIP_LIMIT:g} N m (`--saturation clip`), with 12-bit encoders "
+              "(a grid of 2 pi / 4096 = 1.53 mrad) and velocities from differences of the "
+              "measured angles (raw, or low-passed at 50 Hz), and at 250 Hz and 4 kHz with "
+              "both readings of the disturbance: the paper's per-step draw (its power falls "
+              "as the rate rises) and one of fixed density (the paper's at 1 kHz).", ""]
+    lines += _table(hardware, HARDWARE_TABLE, "condition")
+    lines += ["", "## The line experiment (paper section 5, figures 13-14)", "",
+              "The prototype profile, P1 (17.5, 10.10) cm -> P2 (21.5, 10.10) cm. "
+              "Synchronised: CTC tracking the line's joint references (the pose is the FK of "
+              "the plant's angles). Constant-speed servos: each servo sent its final angle "
+              f"and slewing there at {SERVO_SPEED * 180 / 3.141592653589793:.0f} deg/s "
+              "(10 rpm), as the paper's Arduino does; the pose is the FK of those angles. "
+              "Pulse widths are the servo calibration's mapping of the angles, what the "
+              "firmware would be sent. The paper's \"experimental\" joint angles are these "
+              "commands, not a measurement: the prototype has no joint sensor.", ""]
+    lines += line_summary(readings) if isinstance(readings, list) else [
+        f"The line experiment {readings}."]
+    lines += ["", "## Figures", ""]
+    for (name, quantity), path in figures.items():
+        paper = paper_figures.get((name, quantity))
+        note = f" (paper figure {paper})" if paper else ""
+        lines.append(f"- {name} / {quantity}{note}: ![]({path.name})")
+    if data["failed"]:
+        lines += ["", "Runs that failed, left out of every verdict (a verdict without its "
+                  "data is not resolved): " + ", ".join(data["failed"]) + "."]
+    return "\n".join(lines) + "\n"
