@@ -48,6 +48,10 @@ def _cell(table, name, label, key, scale=1.0, spec=".4g") -> str:
     return C.mean_interval_text(C.values(table, name, label, key), scale, spec)
 
 
+def _percent(cell: str) -> str:
+    return cell if cell in ("diverged", "failed", "-") else f"{cell} %"
+
+
 def _pair(table, case, a, b, key, deterministic, scale=1.0, unit=""):
     """(verdict, text) of "a < b" in one case, the text naming the difference."""
     c = C.compare(C.values(table, case, a, key), C.values(table, case, b, key), deterministic)
@@ -89,9 +93,10 @@ def _claims(study, table, seeds) -> list[str]:
         c = C.below(C.values(table, name, "nn", "average_percentage_error"), 1.0,
                     not case.seeded)
         per_case[name] = (c.verdict, f"{name}: "
-                          f"{_cell(table, name, 'nn', 'average_percentage_error')} % (of the "
-                          f"range: {_cell(table, name, 'nn', 'average_percentage_error_of_range')}"
-                          " %)")
+                          f"{_percent(_cell(table, name, 'nn', 'average_percentage_error'))} "
+                          "(of the range: " + _percent(
+                              _cell(table, name, "nn", "average_percentage_error_of_range"))
+                          + ")")
     lines.append(f"4. *NN average percentage error below 1 %* — "
                  f"**{C.summary({n: v for n, (v, _) in per_case.items()})}**, the error "
                  "taken as 100 mean|e_i| / mean|q_d,i| at the worst joint (mean [95 % "
