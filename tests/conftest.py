@@ -31,6 +31,12 @@ def _module(name: str):
     return lambda: importlib.util.find_spec(name) is not None
 
 
+def _docs_toolchain() -> bool:
+    modules = ("mkdocs", "material", "mkdocstrings", "mkdocstrings_handlers.python",
+               "mkdocs_jupyter")
+    return all(importlib.util.find_spec(name) is not None for name in modules)
+
+
 def _avr_toolchain() -> bool:
     tools = ("avr-gcc", "arduino-builder", "simavr", "make", "gcc")
     return (all(shutil.which(tool) for tool in tools)
@@ -44,6 +50,8 @@ COMPONENTS = {
     "avr-toolchain": (_avr_toolchain, f"apt-get install {AVR_APT}"),
     "egl": (lambda: ctypes.util.find_library("EGL") is not None,
             "apt-get install libegl1 (MuJoCo's offscreen rendering)"),
+    "mkdocs": (_docs_toolchain, "pip install -e '.[docs]' (mkdocs-material, mkdocstrings, "
+               "mkdocs-jupyter; the dev extra includes it)"),
     "linux-proc": (lambda: Path("/proc/self/task").exists() and Path("/proc/net/tcp").exists(),
                    "run on Linux (it reads /proc)"),
 }

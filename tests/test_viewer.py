@@ -111,6 +111,19 @@ def test_jupyter_cell_embeds_the_live_page(viewer):
     assert f'src="{viewer.url}"' in html and "height: 300px" in html
 
 
+def test_static_cell_keeps_the_scene_after_close(paper_robot):
+    import html as html_text
+
+    with Viewer(paper_robot) as own:
+        page = own.static_html()
+        cell = own.static_cell(height=300)
+    assert not own.server.is_running()
+    shown = cell._repr_html_()
+    assert 'src="' not in shown and "height: 300px" in shown  # nothing points at the server
+    srcdoc = shown.split('srcdoc="', 1)[1].split('" style=', 1)[0]
+    assert html_text.unescape(srcdoc) == page
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -305,7 +305,8 @@ def test_pose_slider_handler_moves_the_links_and_refuses_unreachable_poses(page,
 
 
 def test_top_camera_looks_down_on_the_mechanism(page, paper_robot):
-    from rrr_pin.viewer.viewer import Viewer, camera_eye
+    from rrr_pin.viewer.camera import camera_eye
+    from rrr_pin.viewer.viewer import Viewer
 
     with Viewer(paper_robot, camera="top") as viewer:
         open_live(page, viewer, paper_robot)

@@ -63,7 +63,7 @@ def add_view(sub) -> None:
     """Declare `rrr-pin view`; controllers and trajectories come from the registries."""
     from ..control import CONTROLLERS
     from ..sim.scenario import TRAJECTORIES
-    from ..viewer.viewer import CAMERAS
+    from ..viewer.camera import CAMERAS
 
     parser = sub.add_parser(
         "view", help="show the robot moving in the Meshcat web viewer",

@@ -65,8 +65,10 @@ class NeuralGainTuning(Controller):
 
     Args:
         model: the `Robot` the law believes in.
-        kp0, kv0: initial gains (paper 800 and 50 without disturbance, 500 and 50 with).
-        mu_p, mu_v: tuning speeds, scalars (paper 50000, 100).
+        kp0: initial proportional gain [1/s^2] (paper 800 without disturbance, 500 with).
+        kv0: initial derivative gain [1/s] (paper 50).
+        mu_p: tuning speed of kp, a scalar (paper 50000).
+        mu_v: tuning speed of kv, a scalar (paper 100).
         yg: sigmoid shape Y_g, a scalar (paper 0.01).
         per_second: mu as rates [1/s] (Delta K x dt) instead of per control step.
         slope: the reading of (15), "printed" (default) or "unit" (`SIGMOID_SLOPES`).

@@ -28,7 +28,8 @@ class HybridSlidingMode(Controller):
 
     Args:
         model: the `Robot` the law believes in.
-        kp, kv: PD gains [1/s^2], [1/s] (paper CTC values 1000, 63.25).
+        kp: proportional gain [1/s^2] (paper's CTC value 1000).
+        kv: derivative gain [1/s] (paper's CTC value 63.25).
         lam: sliding-surface slope lambda [1/s] (paper 10).
         ks: switching gains [rad/s^2] (paper diag(100, 50, 25)).
         psi: boundary-layer widths [rad/s] (paper diag(0.08, 0.06, 0.02)).

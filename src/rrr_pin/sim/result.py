@@ -30,15 +30,23 @@ class SimulationError(RrrPinError, RuntimeError):
 class SimulationResult:
     """Sampled closed-loop run; arrays are (N,) or (N, 3), one row per control instant.
 
+    With the compiled loop the steps are not timed one by one: `controller.compute` is re-run
+    and timed afterwards at up to `TIMED_STEPS` recorded states, spread over the run, and
+    `step_time` is NaN at the other steps (use np.nanmedian).
+
     Attributes:
-        time [s]; q_a, dq_a: plant state [rad, rad/s]; q_d, dq_d: reference; pose,
-        pose_desired: actual and desired platform pose [m, m, rad]; tau: commanded torque
-        [N m]; disturbance [N m]; gains: name -> (N, 3); step_time: controller compute time
-        per step [s] (compute and update). With the compiled loop the steps are not timed
-        one by one: `controller.compute` is re-run and timed afterwards at up to
-        `TIMED_STEPS` recorded states, spread over the run, and step_time is NaN at the
-        other steps (use np.nanmedian); info: scenario description (controller, profile,
-        seed, rates, ...).
+        time: sample instants [s].
+        q_a: actuated joint angles of the plant [rad].
+        dq_a: actuated joint rates of the plant [rad/s].
+        q_d: reference angles [rad].
+        dq_d: reference rates [rad/s].
+        pose: actual platform pose (x, y, phi) [m, m, rad].
+        pose_desired: desired platform pose [m, m, rad].
+        tau: commanded torque [N m].
+        disturbance: disturbance torque [N m].
+        gains: name -> (N, 3) gain history.
+        step_time: controller compute time per step (compute and update) [s].
+        info: scenario description (controller, profile, seed, rates, ...).
     """
 
     time: np.ndarray

@@ -37,13 +37,17 @@ def plot_xy(results: dict, title: str = ""):
         ax_xy.plot(100 * r.pose[:, 0], 100 * r.pose[:, 1], **_style(label))
         error = np.hypot(*(r.pose[:, :2] - r.pose_desired[:, :2]).T)
         ax_err.semilogy(r.time, np.maximum(1e6 * error, 1e-6), **_style(label))
-    ax_xy.set(xlabel="x [cm]", ylabel="y [cm]", title="end-effector path", aspect="equal")
+    # equal scales that fill the panel (the limits grow, not the box shrinks)
+    ax_xy.set_aspect("equal", adjustable="datalim")
+    ax_xy.set(xlabel="x [cm]", ylabel="y [cm]", title="end-effector path")
     ax_err.set(xlabel="t [s]", ylabel="|p - p_d| [um]", title="position error")
     for ax in (ax_xy, ax_err):
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+    # one legend below both panels, where it covers no data
+    fig.legend(*ax_xy.get_legend_handles_labels(), loc="lower center",
+               ncol=len(results) + 1, fontsize=8, frameon=False)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
     return fig
 
 

@@ -27,15 +27,14 @@ from ..errors import InvalidInput, InvalidType, as_scalar, as_vector
 from ..model.robot import Robot
 from ..model.urdf import LINK_THICKNESS
 from . import server as meshcat_server
+from .camera import CAMERA_NODE, CAMERAS, camera_eye, camera_position
+from .cells import iframe_cell
 from .playback import Playback
 from .server import LOOPBACK, MeshcatServer, ViewerServerError, connect
 
 DEFAULT_FPS = 30.0
 """Frame rate of `play` and of recorded animations [1/s]."""
 _TRACE_Z = 3.0 * LINK_THICKNESS  # traces and triangle float just above the platform disk [m]
-CAMERAS = ("top", "iso")
-"""The camera presets of `Viewer.set_view`: top-down framed on the mechanism, or oblique."""
-_FOV_Y = 75.0  # meshcat's default vertical field of view [deg]
 _COLORS = {"desired": 0x2ca02c, "actual": 0xd62728, "platform": 0x77ab30, "base": 0x555555}
 
 
@@ -139,23 +138,15 @@ class Viewer:
                     self.root[f"path_{name}"].set_object(line)
 
     def set_camera(self, eye_in_world) -> None:
-        """Put the camera at `eye_in_world` (3,) [m], looking at the base centroid.
-
-        meshcat 0.3.2 has no camera-target command (Pinocchio's setCameraTarget fails with
-        it): the orbit target is meshcat's origin, which `scene_in_meshcat` puts at the base
-        centroid, and the camera is the ``/Cameras/default/rotated/<object>`` node, whose
-        parent turns meshcat's Z-up world into three.js' Y-up frame.
-        """
+        """Put the camera at `eye_in_world` (3,) [m], looking at the base centroid (the
+        orbit target: `rrr_pin.viewer.camera`)."""
         eye = self.scene_in_meshcat[:3, :3] @ as_vector("eye_in_world", eye_in_world, 3)
         eye += self.scene_in_meshcat[:3, 3]
         with self._talking():
-            self._vis["/Cameras/default/rotated/<object>"].set_property(
-                "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+            self._vis[CAMERA_NODE].set_property("position", camera_position(eye))
 
     def set_view(self, camera: str = "top") -> None:
-        """Put the camera at the preset `camera` (one of CAMERAS) for this robot's size."""
-        if camera not in CAMERAS:
-            raise InvalidInput("camera", camera, f"one of {', '.join(CAMERAS)}")
+        """Put the camera at the preset `camera` (one of `camera.CAMERAS`) for this robot."""
         self.set_camera(camera_eye(self.robot.params, camera))
 
     # motion ------------------------------------------------------------------------------
@@ -304,15 +295,14 @@ class Viewer:
         return html
 
     def jupyter_cell(self, height: int = 400):
-        """Return an IPython HTML object that shows the live viewer inline (last line of a cell)."""
-        from IPython.display import HTML
+        """Return an IPython HTML object that shows the live viewer inline (last line of a
+        cell), `height` [px] high."""
+        return iframe_cell(height, src=self.url)
 
-        height = as_scalar("height", height, minimum=1, unit="px")
-        return HTML(
-            f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
-            f'<iframe src="{self.url}" style="width: 100%; height: 100%; border: none">'
-            "</iframe></div>"
-        )
+    def static_cell(self, height: int = 400):
+        """Return an IPython HTML object holding a frozen copy of the scene (and recorded
+        animation), `height` [px] high: it stays in the notebook after `close()`."""
+        return iframe_cell(height, srcdoc=self.static_html())
 
     def close(self) -> None:
         """Disconnect and stop the server this viewer started (meshcat's own close() raises)."""
@@ -349,19 +339,6 @@ class Viewer:
             raise ViewerServerError(
                 f"the connection to the meshcat server is broken ({exc}); start a new Viewer",
                 log_path) from None
-
-
-def camera_eye(params, camera: str = "top") -> np.ndarray:
-    """Return the camera position (3,) [m, world frame] of a preset: "top" sits above the base
-    centroid at the height where the base's circumcircle grown by one active link fills
-    meshcat's vertical field of view (a hair south, so the orbit control keeps +Y up);
-    "iso" looks from the front (-Y) and above at 45 deg."""
-    centroid = params.base_joints.mean(axis=0)
-    radius = params.base_side / np.sqrt(3.0) + params.active.length
-    distance = 1.15 * radius / np.tan(np.radians(_FOV_Y / 2))
-    if camera == "top":
-        return np.array([centroid[0], centroid[1] - 1e-3 * distance, distance])
-    return np.array([centroid[0], centroid[1] - distance / np.sqrt(2), distance / np.sqrt(2)])
 
 
 def play_options(speed: float = 1.0, fps: float = DEFAULT_FPS, duration: float | None = None):

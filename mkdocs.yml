@@ -1,0 +1,78 @@
+site_name: rrr_pin
+site_description: The 3-RRR planar parallel manipulator with Pinocchio
+docs_dir: docs
+exclude_docs: |
+  hooks.py
+strict: true
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+
+hooks:
+  - docs/hooks.py
+
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: google
+            show_root_heading: true
+            show_source: false
+            members_order: source
+            show_submodules: false
+            filters: ["!^_"]
+            docstring_options:
+              warn_missing_types: false
+  - mkdocs-jupyter:
+      include: ["*.ipynb"]
+      execute: !ENV [RRR_PIN_DOCS_EXECUTE, true]  # false: render without running (quick look)
+      allow_errors: false
+      cache: false
+
+nav:
+  - Home: index.md
+  - Design: design.md
+  - Controllers: controllers.md
+  - Mechanism analysis: analysis.md
+  - Other tools: interop.md
+  - Servo protocol: servo-protocol.md
+  - Benchmarks: benchmarks.md
+  - Command line: cli.md
+  - Notebooks:
+      - notebooks/01_model.ipynb
+      - notebooks/02_controllers.ipynb
+      - notebooks/03_viewer.ipynb
+      - notebooks/04_servo.ipynb
+      - notebooks/05_sweeps.ipynb
+      - notebooks/06_analysis.ipynb
+  - API reference:
+      - rrr_pin: api/rrr_pin.md
+      - model: api/model.md
+      - analysis: api/analysis.md
+      - control: api/control.md
+      - sim: api/sim.md
+      - study: api/study.md
+      - sweep: api/sweep.md
+      - viewer: api/viewer.md
+      - servo: api/servo.md
+      - interop: api/interop.md
