@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+import rrr_pin
 from rrr_pin import Robot
 from rrr_pin.cli.main import subcommand_parsers
 
@@ -30,7 +31,10 @@ def _text(page: Path) -> str:
 def site(tmp_path_factory):
     """The site built into a temporary directory."""
     out = tmp_path_factory.mktemp("site")
-    env = dict(os.environ, MPLBACKEND="Agg", NO_MKDOCS_2_WARNING="1")
+    # the notebooks' kernels run in notebooks/: give them the rrr_pin these tests import
+    source = str(Path(rrr_pin.__file__).resolve().parents[1])
+    path = os.pathsep.join(filter(None, [source, os.environ.get("PYTHONPATH")]))
+    env = dict(os.environ, MPLBACKEND="Agg", NO_MKDOCS_2_WARNING="1", PYTHONPATH=path)
     run = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(out)],
                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, f"mkdocs build --strict failed:\n{run.stderr[-4000:]}"

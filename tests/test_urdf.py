@@ -96,3 +96,9 @@ def test_constraint_models_refuse_closures_they_cannot_express(paper_robot, axes
     with pytest.raises(InvalidInput, match=r"closure 'closure_1' axes: expected \('x', 'y'\) or "
                        r"\('x', 'y', 'z'\)"):
         system.rigid_constraint_models()
+
+
+def test_a_closure_without_its_frames_is_refused():
+    text = urdf_string(profile("paper")).replace(' frame2="', ' other="', 1)
+    with pytest.raises(InvalidInput, match="loop_closure 'closure_1'.*both a frame1 and a frame2"):
+        read_closures(text)

@@ -188,6 +188,7 @@ def as_scalar(name: str, value, *, minimum=None, maximum=None, above=None, below
     if minimum is not None and above is not None or maximum is not None and below is not None:
         raise TypeError("as_scalar: give at most one lower (minimum, above) and one upper "
                         "(maximum, below) bound")
+    number: float | None
     if integer:
         number = int(value) if isinstance(value, Integral) and not isinstance(value, bool) \
             else None

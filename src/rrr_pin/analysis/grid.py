@@ -74,7 +74,7 @@ class PlaneGrid:
 def check_resolution(resolution) -> int:
     """Return `resolution` as an int, or raise InvalidInput."""
     if (isinstance(resolution, bool) or not isinstance(resolution, Integral)
-            or not 8 <= resolution <= MAX_RESOLUTION):
+            or not 8 <= int(resolution) <= MAX_RESOLUTION):
         raise InvalidInput("resolution", resolution,
                            f"an integer number of grid points from 8 to {MAX_RESOLUTION}")
     return int(resolution)

@@ -62,7 +62,7 @@ def pose_jacobians(params: RobotParams, poses, signs) -> PoseJacobians:
     moment = link[..., 1] * arm[..., 0] - link[..., 0] * arm[..., 1]
     a = np.concatenate((link, moment[..., None]), -1)
     b = l1 * (link[..., 1] * u[..., 0] - link[..., 0] * u[..., 1])
-    return PoseJacobians(reach_limb.all(-1), margin, theta, link, arm, a, b)
+    return PoseJacobians(np.all(reach_limb, axis=-1), margin, theta, link, arm, a, b)
 
 
 def relative_parallel_determinant(params: RobotParams, jac: PoseJacobians) -> np.ndarray:

@@ -103,7 +103,7 @@ def trajectory_margins(robot_or_params, poses, mode=None,
     if not reach.all():
         k, i = np.argwhere(~reach)[0]
         d = np.linalg.norm(platform_vertices(params, poses[k])[i] - params.base_joints[i])
-        raise UnreachablePose(poses[k], int(i) + 1, d, params.reach, f" (sample {k})")
+        raise UnreachablePose(poses[k], int(i) + 1, float(d), params.reach, f" (sample {k})")
     branch = np.empty(len(poses))
     tracked = np.empty(len(poses), bool)
     previous = poses[0]

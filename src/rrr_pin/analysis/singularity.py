@@ -76,7 +76,7 @@ class SingularityLocus:
 
 
 def _signs(params: RobotParams, mode) -> tuple[int, int, int]:
-    return tuple(params.working_mode) if mode is None else mode_signs(mode)
+    return params.working_mode if mode is None else mode_signs(mode)
 
 
 def parallel_field(params: RobotParams, grid: PlaneGrid, phi: float, signs):
@@ -143,7 +143,8 @@ def trace_type2_locus(robot_or_params, phi: float, mode=None,
     field = np.ma.masked_array(np.where(reach, det, 0.0), mask=~reach)
     lines = contourpy.contour_generator(grid.x, grid.y, field, line_type="Separate").lines(0.0)
     curves = []
-    for line in lines:
+    for raw in lines:
+        line = np.asarray(raw)
         closed = len(line) > 2 and np.array_equal(line[0], line[-1])
         points = line[:-1] if closed else line
         refined, ok = _refine(params, points, phi, signs, grid.step)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from numbers import Integral
+from typing import cast
 
 import numpy as np
 
@@ -142,10 +143,12 @@ def _region(kind, params, phis, mode, resolution, reference, combine) -> Workspa
     field = combine(fields, axis=0)
     generator = contourpy.contour_generator(grid.x, grid.y, field, line_type="Separate",
                                             fill_type="OuterOffset")
-    points, offsets = generator.filled(0.0, np.inf)
+    # fill_type OuterOffset gives (points, offsets), one array of each a filled region
+    points, offsets = cast("tuple[list[np.ndarray], list[np.ndarray]]",
+                           generator.filled(0.0, np.inf))
     area = sum(_shoelace(p[o[j]:o[j + 1]]) for p, o in zip(points, offsets, strict=True)
                for j in range(len(o) - 1))  # fmt: skip
-    boundary = tuple(generator.lines(0.0))
+    boundary = tuple(np.asarray(line) for line in generator.lines(0.0))
     field.setflags(write=False)
     return Workspace(kind, phis, None if mode is None else mode_label(mode_signs(mode)),
                      float(area), boundary, grid, field, used)
@@ -164,7 +167,8 @@ def _phi_samples(phi_range, samples) -> np.ndarray:
         lo = hi = float("nan")
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
         raise InvalidInput("phi_range", phi_range, "(phi_min, phi_max) [rad], finite, min <= max")
-    if isinstance(samples, bool) or not isinstance(samples, Integral) or not 2 <= samples <= 721:
+    if (isinstance(samples, bool) or not isinstance(samples, Integral)
+            or not 2 <= int(samples) <= 721):
         raise InvalidInput("phi_samples", samples, "an integer from 2 to 721")
     return np.linspace(lo, hi, int(samples))
 

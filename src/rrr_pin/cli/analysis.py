@@ -25,8 +25,8 @@ def _workspace(args) -> int:
           f"(mode {args.mode or mode_label(robot.params.working_mode)}) ...")
     written = write_workspace_maps(robot, args.phi, args.mode, args.out, paths=paths,
                                    resolution=args.resolution)
-    for path in written.values():
-        print(f"wrote {path}")
+    for written_path in written.values():
+        print(f"wrote {written_path}")
     return 0
 
 

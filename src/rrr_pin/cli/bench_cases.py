@@ -44,7 +44,7 @@ def interleaved_samples(cases: dict, rounds: int = 15, target_s: float = 0.01) -
                 break
             n *= 4
         numbers[name] = max(1, int(n * target_s / max(elapsed, 1e-9)))
-    samples = {name: [] for name in cases}
+    samples: dict[str, list[float]] = {name: [] for name in cases}
     for _ in range(rounds):
         for name, fn in cases.items():
             samples[name].append(timeit.timeit(fn, number=numbers[name]) / numbers[name])

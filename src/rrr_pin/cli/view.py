@@ -33,7 +33,8 @@ def _view(args) -> int:
     import time
     import webbrowser
 
-    from ..viewer.viewer import Viewer, play_options
+    from ..viewer.playback import play_options
+    from ..viewer.viewer import Viewer
 
     # refused before a server is started (and before a simulation is run)
     play_options(args.speed, duration=args.duration)

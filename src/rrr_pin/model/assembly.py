@@ -265,12 +265,12 @@ def _parallel_measures(params: RobotParams, link: np.ndarray, arm: np.ndarray) -
 
 def _candidate_angles(params: RobotParams, elbow: np.ndarray) -> tuple[np.ndarray, float]:
     """Return (phi of the near-real roots [rad], offset [rad])."""
-    best = None
+    best: tuple[float, np.ndarray, float] = (-1.0, np.zeros(0), 0.0)
     for offset in _OFFSETS:
         g = _polynomial(params, elbow, offset)
         scale = np.max(np.abs(g))
         ratio = abs(g[6]) / scale if scale > 0 else 0.0
-        if best is None or ratio > best[0]:
+        if ratio > best[0]:
             best = (ratio, g, offset)
         if ratio >= _LEADING_RATIO:
             break

@@ -46,7 +46,8 @@ class ClosureSystem:
     """
 
     def __init__(
-        self, model: pin.Model, closures: Sequence[LoopClosure], independent: Sequence[int]
+        self, model: pin.Model, closures: Sequence[LoopClosure],
+        independent: Sequence[int] | np.ndarray
     ):
         if model.nq != model.nv:
             raise InvalidInput("model", f"nq={model.nq}, nv={model.nv}",

@@ -206,7 +206,9 @@ def read_closures(urdf_text: str) -> list[LoopClosure]:
         if not axes or set(axes) - {"x", "y", "z"}:
             raise InvalidInput(f"loop_closure {element.get('name')!r} axes", element.get("axes"),
                                "names among x y z")
-        closures.append(
-            LoopClosure(element.get("name", ""), element.get("frame1"), element.get("frame2"), axes)
-        )
+        name, frame1, frame2 = (element.get(key) for key in ("name", "frame1", "frame2"))
+        if frame1 is None or frame2 is None:
+            raise InvalidInput(f"loop_closure {name!r}", ET.tostring(element, "unicode")[:80],
+                               "both a frame1 and a frame2 attribute")
+        closures.append(LoopClosure(name or "", frame1, frame2, axes))
     return closures

@@ -48,7 +48,8 @@ def mode_signs(mode) -> tuple[int, int, int]:
     """
     if isinstance(mode, str):
         if mode in MODE_LABELS:
-            return tuple(1 if c == "+" else -1 for c in mode)
+            first, second, third = (1 if c == "+" else -1 for c in mode)
+            return first, second, third
     else:
         try:
             values = tuple(mode)

@@ -1,4 +1,5 @@
-"""`Playback`: the validated, read-only motion a viewer plays or records."""
+"""`Playback`: the validated, read-only motion a viewer plays or records, and the checked
+options of playing it (`play_options`)."""
 
 from __future__ import annotations
 
@@ -7,8 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInput
+from ..errors import InvalidInput, as_scalar
 from ..npz import load_arrays, save_arrays
+
+DEFAULT_FPS = 30.0
+"""Frame rate of `Viewer.play` and of recorded animations [1/s]."""
 
 
 @dataclass(frozen=True)
@@ -110,3 +114,17 @@ def _array(name: str, value, ndim: int) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise InvalidInput(name, value, "finite numbers (no NaN or inf)")
     return array
+
+
+def play_options(speed: float = 1.0, fps: float = DEFAULT_FPS, duration: float | None = None):
+    """Return (speed, fps, duration) of `Viewer.play` / `record` checked: speed > 0 [-],
+    fps > 0 [1/s], duration None or >= 0 [s].
+
+    Raises:
+        InvalidInput: a value out of its range (the message gives the range).
+    """
+    speed = as_scalar("speed", speed, above=0.0)
+    fps = as_scalar("fps", fps, above=0.0, unit="1/s")
+    if duration is not None:
+        duration = as_scalar("duration", duration, minimum=0.0, unit="s")
+    return speed, fps, duration

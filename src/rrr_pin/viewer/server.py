@@ -172,6 +172,7 @@ def _ask_url(zmq_url: str) -> str:
     """Return the server's web URL, or raise ViewerServerError instead of blocking forever."""
     import zmq
 
+    request: zmq.Socket[bytes]
     with zmq.Context.instance().socket(zmq.REQ) as request:
         _set_timeouts(request)
         request.connect(zmq_url)

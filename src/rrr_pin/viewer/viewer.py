@@ -29,11 +29,9 @@ from ..model.urdf import LINK_THICKNESS
 from . import server as meshcat_server
 from .camera import CAMERA_NODE, CAMERAS, camera_eye, camera_position
 from .cells import iframe_cell
-from .playback import Playback
+from .playback import DEFAULT_FPS, Playback, play_options
 from .server import LOOPBACK, MeshcatServer, ViewerServerError, connect
 
-DEFAULT_FPS = 30.0
-"""Frame rate of `play` and of recorded animations [1/s]."""
 _TRACE_Z = 3.0 * LINK_THICKNESS  # traces and triangle float just above the platform disk [m]
 _COLORS = {"desired": 0x2ca02c, "actual": 0xd62728, "platform": 0x77ab30, "base": 0x555555}
 
@@ -340,16 +338,3 @@ class Viewer:
                 f"the connection to the meshcat server is broken ({exc}); start a new Viewer",
                 log_path) from None
 
-
-def play_options(speed: float = 1.0, fps: float = DEFAULT_FPS, duration: float | None = None):
-    """Return (speed, fps, duration) of `Viewer.play` / `record` checked: speed > 0 [-],
-    fps > 0 [1/s], duration None or >= 0 [s].
-
-    Raises:
-        InvalidInput: a value out of its range (the message gives the range).
-    """
-    speed = as_scalar("speed", speed, above=0.0)
-    fps = as_scalar("fps", fps, above=0.0, unit="1/s")
-    if duration is not None:
-        duration = as_scalar("duration", duration, minimum=0.0, unit="s")
-    return speed, fps, duration
