@@ -72,6 +72,8 @@ def test_notebooks_are_rendered_executed(site):
     stored = json.loads((ROOT / "notebooks" / "02_controllers.ipynb").read_text("utf-8"))
     assert not any(cell.get("outputs") for cell in stored["cells"])
     assert "data:image/png" in (site / "notebooks" / "02_controllers" / "index.html").read_text()
+    # the viewer notebook leaves a frozen scene behind its closed server
+    assert "<iframe srcdoc=" in (site / "notebooks" / "03_viewer" / "index.html").read_text()
 
 
 def test_repository_links_point_at_site_pages(site):
