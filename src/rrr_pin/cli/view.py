@@ -33,7 +33,8 @@ def _view(args) -> int:
     import time
     import webbrowser
 
-    from ..viewer.viewer import Viewer, play_options
+    from ..viewer.playback import play_options
+    from ..viewer.viewer import Viewer
 
     # refused before a server is started (and before a simulation is run)
     play_options(args.speed, duration=args.duration)
@@ -63,7 +64,7 @@ def add_view(sub) -> None:
     """Declare `rrr-pin view`; controllers and trajectories come from the registries."""
     from ..control import CONTROLLERS
     from ..sim.scenario import TRAJECTORIES
-    from ..viewer.viewer import CAMERAS
+    from ..viewer.camera import CAMERAS
 
     parser = sub.add_parser(
         "view", help="show the robot moving in the Meshcat web viewer",
