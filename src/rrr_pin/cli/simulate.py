@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 from .common import Progress, add_out_option, add_profile_options, step
 
@@ -36,7 +37,7 @@ def _workspace_hint(args) -> str:
 
     if args.params:  # a user's geometry: no profile to suggest
         return ""
-    path = TRAJECTORIES[args.trajectory]()
+    path: Any = TRAJECTORIES[args.trajectory]()
     times = trajectory.time_grid(args.duration or path.duration, args.rate)
     for name in PROFILES:
         if name == args.profile:

@@ -140,9 +140,10 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
                    initial_error, torque_limit)
     run.saturation, run.sensors, run.seed = saturation, sensors, int(seed)
     controller.reset(run.pose0)
-    logs = _compiled_loop(plant, controller, run, progress) if reason is None else None
-    ran_compiled = logs is not None
-    if ran_compiled:
+    compiled_logs = _compiled_loop(plant, controller, run, progress) if reason is None else None
+    ran_compiled = compiled_logs is not None
+    if compiled_logs is not None:
+        logs = compiled_logs
         logs["step_time"] = (_time_compiled_steps(controller, logs, run.ref) if time_steps
                              else np.full(len(run.ref.time), np.nan))
     else:
@@ -228,7 +229,7 @@ def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, s
     initial = as_vector("initial_error", np.full(3, initial_error) if np.ndim(initial_error) == 0
                         else initial_error, 3)
     d_seq = (np.zeros((len(times), 3)) if disturbance is None
-             else disturbance.sequence(times, np.random.default_rng(seed)))
+             else disturbance.sequence(times, np.random.default_rng(int(seed))))
     d_seq = np.array(d_seq, dtype=float)  # our own writable copy
     if d_seq.shape != (len(times), 3) or not np.all(np.isfinite(d_seq)):
         raise InvalidInput("disturbance", d_seq, f"a model whose sequence gives finite "
@@ -381,8 +382,7 @@ def _python_loop(plant, controller, run: _Run, zero_order_hold, trajectory, prog
             raise SingularConfiguration(exc.kind, exc.measure, exc.threshold, q,
                                         f" in the plant at t = {t:.4f} s") from exc
         raise SimulationError(f"the plant lost its assembly ({exc})", t, "diverged") from exc
-    out["gains"], out["step_time"], out["saturated_steps"] = gain_log, step_time, saturated
-    return out
+    return {**out, "gains": gain_log, "step_time": step_time, "saturated_steps": saturated}
 
 
 def _raise_model_failure(exc, q, t):

@@ -57,11 +57,12 @@ class Case:
     def scenario(self, label: str, seed: int = 0) -> Scenario:
         """Return the Scenario of one controller label and seed."""
         nn = paper_initial_gains(self.base.disturbance != "none")
-        controller, gains = {
+        choices: dict[str, tuple[str, dict]] = {
             "ctc": ("ctc", {}), "smc": ("smc", {}), "nn": ("nn", nn),
             "nn-unit": ("nn", {**nn, "slope": "unit"}),
             "ctc-2x": ("ctc", {"kp": 2 * nn["kp0"], "kv": 2 * nn["kv0"]}),
-        }[label]
+        }
+        controller, gains = choices[label]
         return replace(self.base, controller=controller, gains=gains, seed=seed,
                        name=self.name)
 
@@ -74,7 +75,8 @@ def centre_start_error() -> tuple[float, float, float]:
     start, _, _ = path(np.array([0.0]))
     centre = np.array([*path.center, path.phi])
     error = robot.inverse_kinematics(centre) - robot.inverse_kinematics(start[0])
-    return tuple(float(x) for x in error)
+    e1, e2, e3 = (float(x) for x in error)
+    return e1, e2, e3
 
 
 def cases(duration: float | None = None) -> dict[str, Case]:

@@ -135,7 +135,7 @@ def summary(verdicts: dict[str, str]) -> str:
         return CONTRADICTED
     if len(set(verdicts.values())) == 1:
         return next(iter(verdicts.values()))
-    counts = {}
+    counts: dict[str, int] = {}
     for v in verdicts.values():
         key = v if v in (SUPPORTED, CONTRADICTED) else "not resolved"
         counts[key] = counts.get(key, 0) + 1

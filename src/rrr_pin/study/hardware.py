@@ -10,6 +10,7 @@ falls as the rate rises) and a rate-independent one of the same density
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 CLIP_LIMIT = 0.5
 """Torque limit of the clipping condition [N m]: below the hybrid SMC's peak under the
@@ -19,7 +20,7 @@ HARDWARE_SEEDS = 3
 HARDWARE_DURATION = 2.0
 """Simulated time per run of this section [s] (a third of the circle; at most the study's)."""
 
-CONDITIONS = {
+CONDITIONS: dict[str, dict[str, Any]] = {
     "ideal, 1 kHz": {},
     f"torque clipped at {CLIP_LIMIT:g} N m": {"torque_limit": CLIP_LIMIT, "saturation": "clip"},
     "12-bit encoders, difference velocity": {"encoder_bits": 12, "velocity": "difference"},

@@ -73,7 +73,8 @@ def _run_rows(runs, log, counter, extra=None, title="", diverging=False
     `diverging`, a run that diverges (`SimulationError`, a singularity) is an outcome
     instead, {"controller", "scenario", "seed", "diverged"}.
     """
-    rows, first = {}, {}
+    rows: dict = {}
+    first: dict = {}
     for label, scenarios in runs.items():
         started, rows[label] = time.perf_counter(), []
         for seed, (scenario, initial_error) in enumerate(scenarios):
@@ -161,7 +162,9 @@ def reproduce(out_dir: str | Path, duration: float | None = None, seeds: int = D
     total = sum(len(case.labels) * (seeds if case.seeded else 1) for case in study.values())
     total += sum(len(s) for rows in conditions.values() for s in rows.values())
     counter, started = [0, total], time.perf_counter()
-    table, figures, baselines = {}, {}, {}
+    table: dict = {}
+    figures: dict = {}
+    baselines: dict = {}
     for name, case in study.items():
         table[name], first = _run_rows(_case_runs(case, seeds), log, counter,
                                        _study_extra(name, baselines),
@@ -171,6 +174,7 @@ def reproduce(out_dir: str | Path, duration: float | None = None, seeds: int = D
                                             for label in runs}, log, counter,
                                            title=condition)[0]
                       for condition, runs in conditions.items()}
+    readings: list | str
     try:
         readings = line_experiment(pulses, duration)
     except RrrPinError as exc:
