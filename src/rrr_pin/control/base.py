@@ -9,6 +9,7 @@ class is created (`Controller.compiled_law`).
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
@@ -74,6 +75,8 @@ def check_controller(controller) -> None:
 def diagonal_gain(name: str, value, allow_zero: bool = False) -> np.ndarray:
     """Return a gain as a fresh (3,) array (a scalar is repeated), validated finite and > 0
     (>= 0 with `allow_zero`)."""
+    if type(value) is float and math.isfinite(value) and (value > 0 or allow_zero and value == 0):
+        return np.full(3, value)  # the common case, without numpy's broadcasting machinery
     try:
         gain = np.array(np.broadcast_to(np.asarray(value, dtype=float), (3,)))
     except (TypeError, ValueError):

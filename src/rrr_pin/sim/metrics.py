@@ -118,14 +118,18 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
     """
     settling_time = as_scalar("settling_time", settling_time, minimum=0.0, unit="s")
     e = result.joint_error
+    # each |.| and max once: a sweep computes these for every rollout
+    abs_e, abs_tau = np.abs(e), np.abs(result.tau)
+    max_e, max_tau = abs_e.max(axis=0), abs_tau.max(axis=0)
     position_error = np.hypot(*(result.pose[:, :2] - result.pose_desired[:, :2]).T)
     orientation_error = np.abs(wrap_angle(result.pose[:, 2] - result.pose_desired[:, 2]))
-    mean_abs_e = np.mean(np.abs(e), axis=0)
-    mean_abs_q_d = np.mean(np.abs(result.q_d), axis=0)
-    range_q_d = np.ptp(result.q_d, axis=0)
+    mean_abs_e = abs_e.mean(axis=0)
+    mean_abs_q_d = np.abs(result.q_d).mean(axis=0)
+    range_q_d = result.q_d.max(axis=0) - result.q_d.min(axis=0)
     settled = result.time >= settling_time
-    if not np.any(settled):
+    if not settled.any():
         settled = np.ones_like(result.time, dtype=bool)
+    max_e_settled = abs_e[settled].max(axis=0)
     threshold = convergence_threshold(e)
     step_us = np.asarray(result.step_time, dtype=float) * 1e6
     info = result.info
@@ -135,13 +139,12 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
         "profile": info.get("profile", ""),
         "duration_s": float(result.time[-1]),
         "rms_joint_error_rad": float(_rms(e)),
-        "max_joint_error_rad": float(np.max(np.abs(e))),
+        "max_joint_error_rad": float(max_e.max()),
         "rms_joint_error_per_joint_rad": _rms(e, axis=0).tolist(),
-        "max_joint_error_per_joint_rad": np.max(np.abs(e), axis=0).tolist(),
+        "max_joint_error_per_joint_rad": max_e.tolist(),
         "settling_time_s": float(settling_time),
-        "max_joint_error_after_settling_rad": float(np.max(np.abs(e[settled]))),
-        "max_joint_error_after_settling_per_joint_rad": np.max(np.abs(e[settled]),
-                                                               axis=0).tolist(),
+        "max_joint_error_after_settling_rad": float(max_e_settled.max()),
+        "max_joint_error_after_settling_per_joint_rad": max_e_settled.tolist(),
         "convergence_threshold_rad": threshold,
         "convergence_time_s": convergence_time(result.time, e, threshold),
         "average_percentage_error": np.divide(
@@ -153,9 +156,9 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
         "max_pose_error_m": float(np.max(position_error)),
         "max_pose_error_after_settling_m": float(np.max(position_error[settled])),
         "max_orientation_error_rad": float(np.max(orientation_error)),
-        "max_abs_torque_Nm": float(np.max(np.abs(result.tau))),
-        "max_abs_torque_per_joint_Nm": np.max(np.abs(result.tau), axis=0).tolist(),
-        "max_abs_torque_first_500ms_Nm": float(np.max(np.abs(result.tau[result.time <= 0.5]))),
+        "max_abs_torque_Nm": float(max_tau.max()),
+        "max_abs_torque_per_joint_Nm": max_tau.tolist(),
+        "max_abs_torque_first_500ms_Nm": float(abs_tau[result.time <= 0.5].max()),
         "rms_torque_Nm": float(_rms(result.tau)),
         **torque_activity(result.time, result.tau),
         "saturated_steps": int(info.get("saturated_steps", 0)),
