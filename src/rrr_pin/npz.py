@@ -3,20 +3,19 @@
 numpy's own reader lets a damaged archive surface as a zlib, zipfile or NotImplementedError
 from deep inside, and answers an object array with advice to load it unsafely; `load_arrays`
 turns every such failure into one `InvalidInput` that says what the file should hold.
-`save_arrays` writes to a temporary file in the same folder and renames it, so an interrupted
-run never leaves half a file under the final name.
+`save_arrays` writes through `atomic.write_atomic` (temporary file, fsync, rename, fsync of
+the folder), so an interrupted run never leaves half a file under the final name.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 import zipfile
 import zlib
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_atomic
 from .errors import InvalidInput
 
 _DAMAGE = (OSError, EOFError, ValueError, KeyError, NotImplementedError, zipfile.BadZipFile,
@@ -58,14 +57,5 @@ def save_arrays(path: str | Path, arrays: dict, compressed: bool = True) -> Path
 
     The name is kept as given (numpy would append ".npz" to a name without it).
     """
-    path = Path(path)
     save = np.savez_compressed if compressed else np.savez
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as file:
-            save(file, **arrays)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomic(path, lambda file: save(file, **arrays))

@@ -6,12 +6,11 @@ on the axes are in [m]. `write_workspace_maps` writes PNG files and one .npz, ea
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_atomic
 from ..model import kinematics
 from ..model.working_modes import mode_signs
 from .grid import DEFAULT_RESOLUTION
@@ -131,26 +130,11 @@ def plot_assembly_modes(robot_or_params, modes, axes=None):
     return axes[0].figure
 
 
-def _atomic_write(path: Path, write) -> Path:
-    """Call write(file object) on a temporary file next to `path`, then fsync and rename."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def _save_figure(fig, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     try:
-        return _atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
+        return write_atomic(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
     finally:
         plt.close(fig)
 
@@ -230,5 +214,5 @@ def write_workspace_maps(robot_or_params, phi: float, mode=None, out_dir=".", pa
         "condition_x": imap.grid.x, "condition_y": imap.grid.y,
         "condition": imap.values.filled(0.0), "condition_reachable": ~imap.values.mask,
     }  # fmt: skip
-    written["npz"] = _atomic_write(out / "maps.npz", lambda h: np.savez(h, **arrays))
+    written["npz"] = write_atomic(out / "maps.npz", lambda h: np.savez(h, **arrays))
     return written

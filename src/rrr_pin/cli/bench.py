@@ -18,6 +18,7 @@ import statistics
 import sys
 from dataclasses import asdict, dataclass
 
+from ..atomic import write_text
 from ..errors import RrrPinError
 from ..model.robot import Robot
 from .bench_cases import (
@@ -153,8 +154,7 @@ def run_cli(args) -> int:
         rows += [Row(**r) for r in sweep_benchmark().rows(args.quick)]
     print(format_table(rows))
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump([asdict(r) for r in rows], f, indent=2)
+        write_text(args.json, json.dumps([asdict(r) for r in rows], indent=2))
     return 0
 
 

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 
+from ..atomic import write_text
 from .common import add_profile_options, robot_from_args
 
 
@@ -55,8 +56,7 @@ def _write_model(args) -> int:
     if args.output in (None, "-"):
         sys.stdout.write(text)
     else:
-        with open(args.output, "w") as f:
-            f.write(text)
+        write_text(args.output, text)
         print(f"wrote {args.output}", file=sys.stderr)
     return 0
 

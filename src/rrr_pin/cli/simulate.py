@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..atomic import write_text
 from .common import add_profile_options, progress_printer
 
 
@@ -70,7 +71,7 @@ def _simulate(args) -> int:
         exc.args = (f"{exc}{_workspace_hint(args)}",)
         raise
     result.save(out / "result.npz")
-    (out / "metrics.json").write_text(json.dumps(metric, indent=2, allow_nan=False) + "\n")
+    write_text(out / "metrics.json", json.dumps(metric, indent=2, allow_nan=False) + "\n")
     for quantity, make in plots.FIGURES.items():
         plots.save(make({args.controller: result}, f"{scenario.label}: {quantity}"),
                    out / f"{quantity}.png")

@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from ..atomic import write_text
 from ..conventions import PLATFORM_VERTEX_ANGLES
 from ..errors import InvalidInput, InvalidType, RrrPinError
 from ..model.params import RobotParams
@@ -195,7 +196,5 @@ def _platform(p, filler: str) -> list[str]:
 
 
 def write_mjcf(params: RobotParams, path: str | Path) -> Path:
-    """Write the MJCF of `params` to `path` and return the path."""
-    path = Path(path)
-    path.write_text(mjcf_string(params))
-    return path
+    """Write the MJCF of `params` to `path` atomically and return the path."""
+    return write_text(path, mjcf_string(params))

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_text
 from ..errors import InvalidInput, InvalidType, as_scalar
 
 _NAME = re.compile(r"[A-Za-z0-9_.+%-]+")
@@ -218,14 +219,14 @@ class RobotParams:
         return cls(**kwargs)
 
     def save(self, path: str | Path) -> None:
-        """Write to `path`, as TOML (.toml) or JSON (.json)."""
+        """Write to `path` atomically, as TOML (.toml) or JSON (.json)."""
         path = Path(path)
         if path.suffix == ".toml":
             import tomli_w
 
-            path.write_text(tomli_w.dumps(self.to_dict()))
+            write_text(path, tomli_w.dumps(self.to_dict()))
         elif path.suffix == ".json":
-            path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+            write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
         else:
             raise InvalidInput("params file", path.name, "a name ending in .toml or .json")
 

@@ -9,6 +9,7 @@ shows the same sample in the Meshcat viewer, and logs commanded vs acknowledged 
 from __future__ import annotations
 
 import csv
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -184,10 +185,7 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
     if dry:
         link = DryRunLink(echo)
         settle_s = settle_s if realtime else 0.0
-    log_file = None if log_path is None else open(Path(log_path), "w", newline="")
-    log = None if log_file is None else csv.writer(log_file)
-    if log is not None:
-        log.writerow(LOG_COLUMNS)
+    log = None if log_path is None else AckLog(log_path)
     try:
         link.set_rate(plan.calibration.rates_us_per_s(plan.speed_deg_s))
         link.set_watchdog(watchdog_ms)
@@ -201,9 +199,28 @@ def mirror(plan: MirrorPlan, link=None, *, viewer=None, log_path=None, progress=
             link.safe_stop()
         raise
     finally:
-        if log_file is not None:
-            log_file.close()
+        if log is not None:
+            log.close()
     return MirrorRecord(plan, sent_s, acked, outputs, None if dry else final, late)
+
+
+class AckLog:
+    """The CSV log of a run, every row on disk (flushed and fsynced) once written: a kill
+    loses at most the row being written, never rows of acknowledged samples."""
+
+    def __init__(self, path: str | Path):
+        self._file = open(Path(path), "w", newline="", buffering=1)
+        self._csv = csv.writer(self._file)
+        self.writerow(LOG_COLUMNS)
+
+    def writerow(self, row) -> None:
+        """Append `row` and push it to the disk."""
+        self._csv.writerow(row)
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        self._file.close()
 
 
 def _stream(link, plan: MirrorPlan, log, *, dry: bool, realtime: bool, viewer, progress,

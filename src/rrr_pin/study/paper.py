@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_text
 from ..errors import RrrPinError
 from ..sim.scenario import Scenario, run
 from ..sim.simulation import TIMED_STEPS
@@ -212,8 +213,8 @@ def reproduce(out_dir: str | Path, duration: float | None = None, log=print) -> 
             path = out / f"{name}_{quantity}.png"
             figures[(name, quantity)] = plots.save(make(results, f"{name}: {quantity}"), path)
     seconds = time.perf_counter() - started
-    (out / "metrics.json").write_text(json.dumps(table, indent=2, allow_nan=False) + "\n")
-    (out / "REPORT.md").write_text(_report(table, figures, seconds))
+    write_text(out / "metrics.json", json.dumps(table, indent=2, allow_nan=False) + "\n")
+    write_text(out / "REPORT.md", _report(table, figures, seconds))
     log(f"wrote {out / 'REPORT.md'}, metrics.json and {len(figures)} figures in {seconds:.1f} s")
     return table
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_atomic
+
 _STYLES = {"ctc": ("C0", "-"), "smc": ("C1", "--"), "nn": ("C2", "-.")}
 
 
@@ -126,11 +128,11 @@ def plot_mechanism(robot, poses, ax=None):
 
 
 def save(fig, path: str | Path) -> Path:
-    """Write `fig` as PNG at `path` and close it."""
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    _pyplot().close(fig)
-    return path
+    """Write `fig` as PNG at `path` atomically and close it."""
+    try:
+        return write_atomic(path, lambda file: fig.savefig(file, format="png", dpi=110))
+    finally:
+        _pyplot().close(fig)
 
 
 FIGURES = {"xy": plot_xy, "errors": plot_joint_errors, "gains": plot_gains,

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from ..atomic import write_atomic, write_text
 from .run import load_results
 
 MAX_LEVELS = 12
@@ -161,7 +162,8 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
         if note:
             fig.suptitle(note, fontsize=8)
         fig.tight_layout()
-        fig.savefig(out_dir / name, dpi=110)
+        write_atomic(out_dir / name, lambda file, fig=fig: fig.savefig(file, format="png",
+                                                                  dpi=110))
         plt.close(fig)
     return list(figures)
 
@@ -224,11 +226,10 @@ def write_report(out_dir: str | Path, title: str = "") -> Path:
     metric_cols = [f"{m}_{s}" for m in SUMMARY_METRICS for s in ("mean", "low", "high")]
     csv_cols = keys + ["n", "successes", "success_rate", "success_low", "success_high"]
     csv_cols += metric_cols
-    with open(out_dir / SUMMARY_FILE, "w") as f:
-        f.write(",".join(csv_cols) + "\n")
-        for row in summary:
-            f.write(",".join("" if isinstance(row[c], float) and math.isnan(row[c])
-                             else str(row[c]) for c in csv_cols) + "\n")
+    lines = [",".join(csv_cols)] + [
+        ",".join("" if isinstance(row[c], float) and math.isnan(row[c]) else str(row[c])
+                 for c in csv_cols) for row in summary]
+    write_text(out_dir / SUMMARY_FILE, "\n".join(lines) + "\n")
     images = plot(table, out_dir)
     data = table.to_pydict()
     reasons: dict[tuple, int] = {}
@@ -258,6 +259,4 @@ def write_report(out_dir: str | Path, title: str = "") -> Path:
     note = facet_note(table)
     text += ["## Plots", ""] + ([note, ""] if note else [])
     text += [f"![{name[:-4]}]({name})" for name in images] + [""]
-    path = out_dir / REPORT_FILE
-    path.write_text("\n".join(text))
-    return path
+    return write_text(out_dir / REPORT_FILE, "\n".join(text))

@@ -30,6 +30,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from ..atomic import write_atomic, write_text
 from ..errors import RrrPinError
 from .config import SweepConfig, scalar_field
 
@@ -135,9 +136,7 @@ class _Journal:
             return
         table = pa.Table.from_pylist(self.buffer, schema=SCHEMA)
         name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = self.rows_dir / f".{name}.tmp"
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.rows_dir / name)
+        write_atomic(self.rows_dir / name, lambda file: pq.write_table(table, file))
         self.buffer = []
 
 
@@ -149,9 +148,7 @@ def _compact(out_dir: Path) -> pa.Table:
     for i, key in enumerate(keys):
         first.setdefault(key, i)
     table = table.take(sorted(first.values())).sort_by("index")
-    tmp = out_dir / f".{RESULTS_FILE}.tmp"
-    pq.write_table(table, tmp)
-    os.replace(tmp, out_dir / RESULTS_FILE)
+    write_atomic(out_dir / RESULTS_FILE, lambda file: pq.write_table(table, file))
     return table
 
 
@@ -172,7 +169,7 @@ def _prepare(config: SweepConfig, out_dir: Path, resume: bool) -> set[str]:
     if done and not resume:
         raise SweepError(f"{out_dir} already holds {len(done)} rows of this sweep; pass "
                          f"resume=True (--resume) to complete it, or choose a new directory")
-    path.write_text(json.dumps(manifest, indent=2, sort_keys=True))
+    write_text(path, json.dumps(manifest, indent=2, sort_keys=True))
     return done
 
 

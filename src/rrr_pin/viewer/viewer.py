@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..atomic import write_text
 from ..errors import InvalidType, as_scalar, as_vector
 from ..model.robot import Robot
 from ..model.urdf import LINK_THICKNESS
@@ -240,7 +241,7 @@ class Viewer:
         with self._talking():
             html = self._vis.static_html()
         if path is not None:
-            Path(path).write_text(html, encoding="utf-8")
+            write_text(path, html)
         return html
 
     def jupyter_cell(self, height: int = 400):

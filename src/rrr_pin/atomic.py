@@ -1,0 +1,78 @@
+"""Atomic, durable file writes: a file lands whole under its final name or not at all.
+
+Every writer in the package goes through `write_atomic`: the content is written to a
+temporary file in the destination's folder (same file system, so the rename is atomic),
+flushed and fsynced, renamed over the destination with `os.replace`, and the folder is
+fsynced so that the rename itself survives a power cut. A kill or a full disk at any point
+leaves either the previous file intact or the new one complete, plus at worst a hidden
+``.NAME.*.tmp`` file, which `remove_stale` deletes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO
+
+TEMPORARY_SUFFIX = ".tmp"
+
+
+def fsync_directory(folder: str | Path) -> None:
+    """Flush `folder`'s entry table to disk (a no-op where directories cannot be opened)."""
+    try:
+        handle = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(handle)
+    except OSError:
+        pass  # some file systems refuse fsync on a directory; the rename is still atomic
+    finally:
+        os.close(handle)
+
+
+def write_atomic(path: str | Path, write: Callable[[IO[bytes]], object]) -> Path:
+    """Call `write(binary file)` on a temporary file next to `path`, then move it into place.
+
+    Returns:
+        `path` as a Path.
+
+    Raises:
+        Whatever `write` or the file system raises; the temporary file is removed and the
+        previous content of `path` (if any) is left untouched.
+    """
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX,
+                                         dir=path.parent)
+    try:
+        with os.fdopen(handle, "wb") as file:
+            write(file)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    fsync_directory(path.parent)
+    return path
+
+
+def write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
+    """Write `text` to `path` atomically (see `write_atomic`); return `path`."""
+    data = text.encode(encoding)
+    return write_atomic(path, lambda file: file.write(data))
+
+
+def write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write `data` to `path` atomically (see `write_atomic`); return `path`."""
+    return write_atomic(path, lambda file: file.write(data))
+
+
+def remove_stale(folder: str | Path) -> list[Path]:
+    """Delete the temporary files a killed `write_atomic` left in `folder`; return them."""
+    stale = sorted(Path(folder).glob(f".*{TEMPORARY_SUFFIX}"))
+    for path in stale:
+        path.unlink(missing_ok=True)
+    return stale
