@@ -211,9 +211,13 @@ reply_words = st.sampled_from(["OK", "ERR", "#", "-", "H", "T", "R", "W", "Q", "
        | st.text(max_size=60))
 def test_servo_reply_parser(line):
     """Noise, truncated replies, non-ASCII digits ('²'.isdigit() is True)."""
-    from rrr_pin.servo.protocol import ErrorReply, Notice, Reply, parse_line
+    from rrr_pin.servo.protocol import ErrorReply, Notice, Reply, frame, parse_line
 
     reply, _ = call("servo parse_line", parse_line, line)
+    assert reply is None or line.endswith(frame(line[:-6])[-6:])  # no check, no reply
+    if line.isascii():  # the same line with a right check field: parsed or refused by name
+        line = frame(line)
+        reply, _ = call("servo parse_line", parse_line, line)
     if isinstance(reply, Reply):
         assert all(isinstance(v, int) and 0 <= v <= 65535 for v in reply.values)
         assert line.split()[0] == "OK"
@@ -226,14 +230,14 @@ def test_servo_reply_parser(line):
        st.lists(st.integers(-5, 70000) | floats_any | junk, max_size=4) | junk)
 def test_servo_command_formatter(command, seq, values):
     """Letters, sequence numbers and values of every type and size."""
-    from rrr_pin.servo.protocol import LINE_MAX, REPLY_VALUES, format_command, parse_line
+    from rrr_pin.servo.protocol import LINE_MAX, REPLY_VALUES, format_command, frame, parse_line
 
     line, _ = call("servo format_command", format_command, command, seq, values)
     if line is not None:
         assert len(line) <= LINE_MAX and "\n" not in line
         assert line.split()[:2] == [command, str(seq)]
         if command != "H":  # a well-formed answer to it parses back to the same seq, letter
-            reply = parse_line(f"OK {seq} {command}" + " 0" * REPLY_VALUES[command])
+            reply = parse_line(frame(f"OK {seq} {command}" + " 0" * REPLY_VALUES[command]))
             assert (reply.seq, reply.command) == (seq, command)
 
 

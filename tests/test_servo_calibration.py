@@ -16,6 +16,7 @@ from rrr_pin.servo.protocol import (
     ServoProtocolError,
     ServoRangeError,
     format_command,
+    frame,
     parse_line,
 )
 from rrr_pin.sim import trajectory
@@ -150,8 +151,10 @@ def test_rates_follow_each_servos_scale():
 
 # protocol messages ---------------------------------------------------------------------
 def test_commands_are_formatted_and_checked():
-    assert format_command("T", 7, (1000, 1500, 2000)) == "T 7 1000 1500 2000"
-    assert format_command("H", 65535) == "H 65535"
+    # the check fields: CRC-16/CCITT-FALSE, computed here by hand, bit by bit
+    assert format_command("T", 7, (1000, 1500, 2000)) == (
+        f"T 7 1000 1500 2000 *{crc16_by_hand(b'T 7 1000 1500 2000'):04X}")
+    assert format_command("H", 65535) == f"H 65535 *{crc16_by_hand(b'H 65535'):04X}"
     with pytest.raises(InvalidInput, match=r"T values: expected 3 values, got \[1, 2\]"):
         format_command("T", 1, (1, 2))
     with pytest.raises(InvalidInput, match=r"sequence number: expected an integer in \[0, 65535\]"):
@@ -165,7 +168,9 @@ def test_commands_are_formatted_and_checked():
 
 def test_non_ascii_digits_and_odd_types_are_refused():
     with pytest.raises(ServoProtocolError, match="not an integer"):
-        parse_line("OK \u00b2 W 1")  # '²'.isdigit() is True
+        parse_line(frame("OK x W 1"))
+    with pytest.raises(ServoProtocolError, match="check field is missing or wrong"):
+        parse_line("OK \u00b2 W 1 *0000")  # '²'.isdigit() is True: refused by its check
     for command, seq, values in ((["H"], 1, ()), ("W", True, (1,)), ("W", 1, 5),
                                  ("W", 1, (1.0,))):
         with pytest.raises(InvalidInput):
@@ -173,14 +178,34 @@ def test_non_ascii_digits_and_odd_types_are_refused():
 
 
 def test_replies_are_parsed():
-    assert parse_line("OK 3 T 1000 1500 2000 1010 1500 1990") == Reply(
+    assert parse_line(frame("OK 3 T 1000 1500 2000 1010 1500 1990")) == Reply(
         3, "T", (1000, 1500, 2000, 1010, 1500, 1990))
-    hello = parse_line("OK 1 H rrr_servo 1.0.0 3 500 2500 20000")
-    assert hello.text == "rrr_servo 1.0.0" and hello.values == (3, 500, 2500, 20000)
-    assert parse_line("ERR 9 RANGE value 1 is 2600, allowed 500..2500") == ErrorReply(
+    hello = parse_line(frame("OK 1 H rrr_servo 2.0.0 3 500 2500 20000"))
+    assert hello.text == "rrr_servo 2.0.0" and hello.values == (3, 500, 2500, 20000)
+    assert parse_line(frame("ERR 9 RANGE value 1 is 2600, allowed 500..2500")) == ErrorReply(
         9, "RANGE", "value 1 is 2600, allowed 500..2500")
-    assert parse_line("ERR - TOOLONG x").seq is None
-    assert parse_line("# WATCHDOG hold 1 2 3") == Notice("WATCHDOG hold 1 2 3")
+    assert parse_line(frame("ERR - TOOLONG x")).seq is None
+    assert parse_line(frame("# WATCHDOG hold 1 2 3")) == Notice("WATCHDOG hold 1 2 3")
+
+
+def crc16_by_hand(data: bytes) -> int:
+    """CRC-16/CCITT-FALSE written out from its definition (polynomial 0x1021, start 0xFFFF)."""
+    crc = 0xFFFF
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021 if crc & 0x8000 else crc << 1) & 0xFFFF
+    return crc
+
+
+def test_a_reply_with_a_wrong_or_missing_check_is_refused():
+    good = frame("OK 4 W 500")
+    assert parse_line(good) == Reply(4, "W", (500,))
+    assert crc16_by_hand(b"123456789") == 0x29B1  # the catalogued check value
+    for bad in ("OK 4 W 500", good[:-1], good[:-4] + good[-4:].lower() + "x",
+                good.replace("500", "501"), good.replace(" *", "*")):
+        with pytest.raises(ServoProtocolError, match="check field is missing or wrong"):
+            parse_line(bad)
 
 
 @pytest.mark.parametrize("line, match", [
@@ -192,4 +217,4 @@ def test_replies_are_parsed():
 ])
 def test_malformed_replies_are_protocol_errors(line, match):
     with pytest.raises(ServoProtocolError, match=match):
-        parse_line(line)
+        parse_line(frame(line))

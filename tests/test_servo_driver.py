@@ -6,15 +6,18 @@ test_servo_firmware.py.
 """
 
 import csv
+import threading
+import time
 
 import numpy as np
 import pytest
+import servo_lines
 
 from rrr_pin.cli import main
 from rrr_pin.errors import InvalidInput
 from rrr_pin.servo.calibration import Calibration
 from rrr_pin.servo.emulator import ServoEmulator
-from rrr_pin.servo.link import ServoLink
+from rrr_pin.servo.link import ServoLink, ServoReset
 from rrr_pin.servo.mirror import (
     LOG_COLUMNS,
     WATCHDOG_MAX_MS,
@@ -27,6 +30,7 @@ from rrr_pin.servo.protocol import (
     ServoProtocolError,
     ServoRefused,
     ServoTimeout,
+    format_command,
 )
 from rrr_pin.sim import trajectory
 
@@ -114,7 +118,8 @@ def test_wrong_echo_is_refused_and_never_becomes_the_last_ack():
 def test_reply_to_an_unknown_sequence_number_is_a_protocol_error():
     with ServoEmulator() as board:
         link = connect(board)
-        link.port.write(b"Q 40000\n")  # someone else talks on the port: its reply is foreign
+        # someone else talks on the port: its reply is foreign
+        link.port.write(format_command("Q", 40000).encode() + b"\n")
         with pytest.raises(ServoProtocolError, match="answers sequence number 40000"):
             link.query()
 
@@ -293,3 +298,83 @@ def test_dry_run_with_view_serves_the_viewer(capsys, tmp_path):
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("http://127.0.0.1:")
     assert len(out) == 1 + 5 + 41 + 1 and out[-2].startswith("T 46 ") and out[-1] == "Q 47"
+
+
+def test_emulator_answers_the_table_of_lines_like_the_firmware():
+    """The same table runs against the firmware in simavr (test_servo_firmware.py)."""
+    with ServoEmulator() as board:
+        link = connect(board)
+        assert servo_lines.answers(link.port) == servo_lines.EXPECTED
+        link.close()
+
+
+def test_a_reset_mid_run_restores_the_settings_and_the_known_position(line_plan):
+    """The emulator resets when T 20 arrives (that command is lost): the link sees the
+    banner, shakes hands, re-applies the rate limit and watchdog, sends the last known
+    position and only then T 20's targets again; the run completes."""
+    with ServoEmulator(reset_at=20) as board:
+        link = connect(board)
+        record = mirror(line_plan, link, realtime=False, settle_s=0.0, watchdog_ms=250)
+        assert link.resets == 1 and board.resets == 1
+        assert board.watchdog_ms == 250
+        rates = board.received[1]
+        at = board.received.index(next(r for r in board.received if r.startswith("T 20 ")))
+        after = board.received[at + 1:at + 6]
+        assert [line.split()[0] for line in after] == ["H", "R", "W", "T", "T"]
+        assert after[1].split()[2:] == rates.split()[2:] and after[2].split()[2] == "250"
+        known = board.received[at - 1].split()[2:]  # the last acknowledged T's targets
+        assert after[3].split()[2:] == known  # (the emulator's outputs reach them at once)
+        assert after[4].split()[2:] == board.received[at].split()[2:]
+        np.testing.assert_array_equal(record.acked_us, line_plan.pulses_us)
+        link.close()
+
+
+def test_a_reset_mid_run_can_raise_a_named_error(line_plan):
+    with ServoEmulator(reset_at=20) as board:
+        link = connect(board, on_reset="raise")
+        with pytest.raises(ServoReset, match=r"the board reset .*rate limit and watchdog"):
+            mirror(line_plan, link, realtime=False, settle_s=0.0)
+        at = [line.split()[1] for line in board.received].index("20")
+        assert not any(line.startswith("T ") for line in board.received[at + 1:])
+        link.close()
+
+
+def test_a_banner_between_commands_stops_the_next_one_from_reaching_the_board():
+    """A reset while nothing is in flight: the banner is read before the next command is
+    sent, so that command never reaches a board with default settings."""
+    with ServoEmulator() as board:
+        link = connect(board, on_reset="raise")
+        link.set_rate((100, 100, 100))
+        board.reset()
+        time.sleep(0.1)
+        with pytest.raises(ServoReset):
+            link.send_pulses((1000, 1500, 2000))
+        assert board.received == ["H 1", "R 2 100 100 100"]
+        link.close()
+
+
+def test_a_late_tail_after_a_timeout_is_drained_and_the_retry_succeeds():
+    """Half of the reply to Q 3 comes at once, the rest after the timeout: the timeout is
+    raised, and the next command resynchronises instead of reading the tail as its answer."""
+    with ServoEmulator(late_tail={3: 0.4}) as board:
+        link = connect(board, timeout=0.2)
+        link.send_pulses((1000, 1500, 2000))
+        with pytest.raises(ServoTimeout, match=r"no reply to 'Q 3' .*partial line b'OK 3"):
+            link.query()
+        time.sleep(0.5)  # the tail has arrived
+        assert link.query().targets_us == (1000, 1500, 2000)
+        assert link.resyncs == 1 and board.received[-2][0] == "H"
+        link.close()
+
+
+def test_a_flood_without_line_end_is_refused_quickly_with_a_short_message():
+    with ServoEmulator(drop={2}) as board:
+        link = connect(board, timeout=1.0)
+        flood = threading.Thread(target=board.inject, args=(b"x" * 131_072,), daemon=True)
+        flood.start()
+        with pytest.raises(ServoProtocolError) as caught:
+            link.query()
+        assert len(str(caught.value)) < 400 and "no line end within 128 bytes" in str(
+            caught.value)
+        flood.join(timeout=5)
+        link.close()

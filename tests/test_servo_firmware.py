@@ -15,11 +15,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import servo_lines
 
 from rrr_pin.cli import main
 from rrr_pin.servo.calibration import Calibration, ServoCalibration
-from rrr_pin.servo.link import ServoLink
-from rrr_pin.servo.protocol import ErrorReply, ServoRefused, parse_line
+from rrr_pin.servo.link import ServoLink, ServoReset
+from rrr_pin.servo.protocol import ErrorReply, ServoRefused, frame, parse_line, unframe
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "firmware" / "build"
@@ -119,14 +120,14 @@ def connect(board) -> ServoLink:
 
 
 def raw(link, line: str):
-    """Send one hand-written line; return the parsed reply."""
-    link.port.write((line + "\n").encode())
+    """Send one hand-written line (its check field appended); return the parsed reply."""
+    link.port.write(frame(line).encode() + b"\n")
     return parse_line(link.port.readline().decode().rstrip("\n"))
 
 
 def test_handshake_sequence_numbers_and_refusals(board):
     link = connect(board)
-    assert link.firmware == "rrr_servo 1.0.0"
+    assert link.firmware == "rrr_servo 2.0.0"
     assert link.last_ack.values == (3, 500, 2500, 20000)  # channels, pulse range, frame [us]
     for limits in ((500, 2500, 1500), (2500, 500, 1500)):
         assert link.send_pulses(limits).values[:3] == limits
@@ -300,3 +301,87 @@ def test_after_detach_the_next_target_is_rate_limited(board):
     measured = board.stop()
     for pin in (9, 11):
         assert within_rate(measured[pin][:, 1], 200.0)
+
+
+def test_firmware_answers_the_table_of_lines(board):
+    """The same table runs against `ServoEmulator` (test_servo_driver.py)."""
+    link = connect(board)
+    assert servo_lines.answers(link.port) == servo_lines.EXPECTED
+    link.close()
+    board.stop()
+
+
+def test_a_burst_overflowing_the_receive_buffer_executes_only_commands_sent(board):
+    """1200 bytes at once overflow the UNO's 64-byte receive buffer and bytes are lost; the
+    spliced lines fail their check and are refused (ERR - CHECK), every executed T is one
+    that was sent, and the board still answers afterwards."""
+    link = connect(board)
+    link.set_watchdog(0)
+    sent = {}
+    burst = b""
+    for k in range(60):
+        targets = (600 + 20 * k, 2400 - 20 * k, 700 + 10 * k)
+        line = frame(f"T {1000 + k} {targets[0]} {targets[1]} {targets[2]}").encode() + b"\n"
+        if len(burst) + len(line) > 1200:
+            break
+        sent[1000 + k] = targets
+        burst += line
+    assert len(burst) > 1150
+    link.port.write(burst)
+    replies, end = [], time.monotonic() + 5.0
+    link.port.timeout = 0.5
+    while time.monotonic() < end:
+        data = link.port.readline()
+        if not data:
+            break
+        payload = unframe(data.rstrip(b"\n"))
+        assert payload is not None, f"the board sent a line with a bad check: {data!r}"
+        replies.append(parse_line(data.decode().rstrip("\n")))
+    executed = [r for r in replies if not isinstance(r, ErrorReply) and r.command == "T"]
+    refused = [r for r in replies if isinstance(r, ErrorReply)]
+    assert refused and all(r.code in ("CHECK", "TOOLONG") for r in refused)
+    assert len(executed) + len(refused) <= len(sent) and len(executed) < len(sent)
+    for reply in executed:
+        assert sent[reply.seq] == reply.values[:3]  # never a command that was not sent
+    last = executed[-1]
+    link.handshake()
+    assert link.query().targets_us == sent[last.seq]
+    link.close()
+    board.stop()
+
+
+def test_a_reset_mid_run_is_detected_and_the_settings_restored(board):
+    """SIGUSR1 resets the simulated MCU while targets stream: the link sees the banner,
+    re-applies its rate limit (200 us/s, not the default 667) and watchdog (off, not 1000 ms)
+    and resumes from the last known position."""
+    link = connect(board)
+    link.set_rate((200, 200, 200))
+    link.set_watchdog(0)
+    link.send_pulses((1000, 1500, 2000))
+    wait_simulated(board, 0.1)
+    board.process.send_signal(signal.SIGUSR1)
+    wait_simulated(board, 0.2)
+    reply = link.send_pulses((2000, 1500, 1000))  # 5 s of travel at 200 us/s
+    assert link.resets == 1
+    assert reply.values[3:6] == (1000, 1500, 2000)  # resumed from the known position
+    wait_simulated(board, 1.5)  # longer than the default watchdog
+    state = link.query()
+    assert not state.watchdog_tripped and state.attached_mask == 7
+    assert 1200 < state.outputs_us[0] < 1400  # 200 us/s, not the default 667 us/s
+    link.close()
+    measured = board.stop()
+    t, width = measured[9].T
+    assert within_rate(width[t > t[-1] - 1.4], 200.0)
+
+
+def test_a_reset_mid_run_can_stop_with_a_named_error(board):
+    link = ServoLink.open(board.pty, boot_wait=0.0, timeout=0.5, on_reset="raise")
+    link.set_rate((200, 200, 200))
+    link.send_pulses((1000, 1500, 2000))
+    board.process.send_signal(signal.SIGUSR1)
+    wait_simulated(board, 0.2)
+    with pytest.raises(ServoReset, match=r"the board reset \('rrr_servo 2.0.0 ready'\)"):
+        link.send_pulses((2000, 1500, 1000))
+    assert link.query().attached_mask == 0  # nothing moved: the board is still detached
+    link.close()
+    board.stop()

@@ -11,6 +11,9 @@
 //
 // Motion: the output of each channel walks towards its target by at most rate * 20 ms per frame
 // (rate in microseconds of pulse per second, default 667 us/s = 60 deg/s for 2000 us per 180 deg).
+// Integrity: every line, both ways, ends in " *HHHH", the CRC-16/CCITT-FALSE of the characters
+// before it in upper-case hex; a line whose check is missing or wrong is refused whole
+// (ERR - CHECK), so bytes lost in a full receive buffer never splice into a command.
 // Watchdog: with outputs attached, if no valid command arrives for watchdog_ms the targets are
 // set to the present outputs (the servos hold where they are) and "# WATCHDOG hold ..." is sent.
 
@@ -18,7 +21,7 @@
 #include <avr/io.h>
 
 #define FIRMWARE_NAME "rrr_servo"
-#define FIRMWARE_VERSION "1.0.0"
+#define FIRMWARE_VERSION "2.0.0"
 
 const uint8_t CHANNEL_COUNT = 3;
 const uint16_t PULSE_MIN_US = 500;
@@ -31,6 +34,7 @@ const uint16_t WATCHDOG_DEFAULT_MS = 1000;
 const uint16_t WATCHDOG_MAX_MS = 60000;
 const uint8_t LINE_MAX = 47;  // characters before '\n'; the UNO's RX buffer holds 64 bytes
 const uint8_t ARG_MAX = 6;    // command letter, sequence number, up to 4 values
+const uint8_t CHECK_LENGTH = 6;  // " *HHHH"
 
 const uint8_t PIN_MASK[CHANNEL_COUNT] = {_BV(PB1), _BV(PB2), _BV(PB3)};
 const uint8_t ALL_PINS = _BV(PB1) | _BV(PB2) | _BV(PB3);
@@ -116,23 +120,50 @@ static void start_pulse_timer() {
 
 // ---- replies -------------------------------------------------------------------------------
 
+static uint16_t crc16_update(uint16_t crc, uint8_t byte) {
+  crc ^= (uint16_t)byte << 8;
+  for (uint8_t bit = 0; bit < 8; bit++) crc = (crc & 0x8000) ? (crc << 1) ^ 0x1021 : crc << 1;
+  return crc;
+}
+
+// Serial, with the CRC of the line being written kept as it goes; end_line() closes it.
+class CheckedSerial : public Print {
+ public:
+  uint16_t crc = 0xFFFF;
+  size_t write(uint8_t byte) override {
+    crc = crc16_update(crc, byte);
+    return Serial.write(byte);
+  }
+  void end_line() {
+    Serial.write(' ');
+    Serial.write('*');
+    for (int8_t shift = 12; shift >= 0; shift -= 4) {
+      uint8_t digit = (crc >> shift) & 0xF;
+      Serial.write(digit < 10 ? '0' + digit : 'A' + digit - 10);
+    }
+    Serial.write('\n');
+    crc = 0xFFFF;
+  }
+};
+CheckedSerial out;
+
 static void reply_ok(uint16_t seq, char command) {
-  Serial.print(F("OK "));
-  Serial.print(seq);
-  Serial.print(' ');
-  Serial.print(command);
+  out.print(F("OK "));
+  out.print(seq);
+  out.print(' ');
+  out.print(command);
 }
 
 static void reply_error(int32_t seq, const __FlashStringHelper *code) {
-  Serial.print(F("ERR "));
+  out.print(F("ERR "));
   if (seq < 0) {
-    Serial.print('-');
+    out.print('-');
   } else {
-    Serial.print((uint16_t)seq);
+    out.print((uint16_t)seq);
   }
-  Serial.print(' ');
-  Serial.print(code);
-  Serial.print(' ');
+  out.print(' ');
+  out.print(code);
+  out.print(' ');
 }
 
 static void print_values(const volatile uint32_t *values_q8) {
@@ -141,22 +172,22 @@ static void print_values(const volatile uint32_t *values_q8) {
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) us[i] = q8_to_us(values_q8[i]);
   sei();
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) {
-    Serial.print(' ');
-    Serial.print(us[i]);
+    out.print(' ');
+    out.print(us[i]);
   }
 }
 
 static void refuse_range(uint16_t seq, uint8_t arg, int32_t value, uint16_t lo, uint16_t hi) {
   reply_error(seq, F("RANGE"));
-  Serial.print(F("value "));
-  Serial.print(arg);
-  Serial.print(F(" is "));
-  Serial.print(value);
-  Serial.print(F(", allowed "));
-  Serial.print(lo);
-  Serial.print(F(".."));
-  Serial.print(hi);
-  Serial.print('\n');
+  out.print(F("value "));
+  out.print(arg);
+  out.print(F(" is "));
+  out.print(value);
+  out.print(F(", allowed "));
+  out.print(lo);
+  out.print(F(".."));
+  out.print(hi);
+  out.end_line();
 }
 
 // ---- parsing -------------------------------------------------------------------------------
@@ -189,20 +220,21 @@ static bool parse_values(uint16_t seq, char *args[], uint8_t argc, uint8_t count
                          uint16_t lo, uint16_t hi, uint16_t values[]) {
   if (argc != 2 + count) {
     reply_error(seq, F("SYNTAX"));
-    Serial.print(F("expected "));
-    Serial.print(count);
-    Serial.print(F(" values, got "));
-    Serial.print(argc - 2);
-    Serial.print('\n');
+    out.print(F("expected "));
+    out.print(count);
+    out.print(F(" values, got "));
+    out.print(argc - 2);
+    out.end_line();
     return false;
   }
   for (uint8_t i = 0; i < count; i++) {
     int32_t value = parse_u16(args[2 + i]);
     if (value < 0) {
       reply_error(seq, F("SYNTAX"));
-      Serial.print(F("value "));
-      Serial.print(i + 1);
-      Serial.print(F(" is not an integer 0..65535\n"));
+      out.print(F("value "));
+      out.print(i + 1);
+      out.print(F(" is not an integer 0..65535"));
+      out.end_line();
       return false;
     }
     if (value < lo || value > hi) {
@@ -219,19 +251,20 @@ static bool parse_values(uint16_t seq, char *args[], uint8_t argc, uint8_t count
 static bool command_hello(uint16_t seq, uint8_t argc) {
   if (argc != 2) {
     reply_error(seq, F("SYNTAX"));
-    Serial.print(F("H takes no values\n"));
+    out.print(F("H takes no values"));
+    out.end_line();
     return false;
   }
   reply_ok(seq, 'H');
-  Serial.print(F(" " FIRMWARE_NAME " " FIRMWARE_VERSION " "));
-  Serial.print(CHANNEL_COUNT);
-  Serial.print(' ');
-  Serial.print(PULSE_MIN_US);
-  Serial.print(' ');
-  Serial.print(PULSE_MAX_US);
-  Serial.print(' ');
-  Serial.print(FRAME_US);
-  Serial.print('\n');
+  out.print(F(" " FIRMWARE_NAME " " FIRMWARE_VERSION " "));
+  out.print(CHANNEL_COUNT);
+  out.print(' ');
+  out.print(PULSE_MIN_US);
+  out.print(' ');
+  out.print(PULSE_MAX_US);
+  out.print(' ');
+  out.print(FRAME_US);
+  out.end_line();
   return true;
 }
 
@@ -251,11 +284,11 @@ static bool command_target(uint16_t seq, char *args[], uint8_t argc) {
   sei();
   reply_ok(seq, 'T');
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) {
-    Serial.print(' ');
-    Serial.print(us[i]);
+    out.print(' ');
+    out.print(us[i]);
   }
   print_values(output_q8);
-  Serial.print('\n');
+  out.end_line();
   return true;
 }
 
@@ -267,10 +300,10 @@ static bool command_rate(uint16_t seq, char *args[], uint8_t argc) {
   sei();
   reply_ok(seq, 'R');
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) {
-    Serial.print(' ');
-    Serial.print(rate[i]);
+    out.print(' ');
+    out.print(rate[i]);
   }
-  Serial.print('\n');
+  out.end_line();
   return true;
 }
 
@@ -279,17 +312,18 @@ static bool command_watchdog(uint16_t seq, char *args[], uint8_t argc) {
   if (!parse_values(seq, args, argc, 1, 0, WATCHDOG_MAX_MS, ms)) return false;
   watchdog_ms = ms[0];
   reply_ok(seq, 'W');
-  Serial.print(' ');
-  Serial.print(watchdog_ms);
-  Serial.print('\n');
+  out.print(' ');
+  out.print(watchdog_ms);
+  out.end_line();
   return true;
 }
 
 static bool command_no_values(uint16_t seq, char command, uint8_t argc) {
   if (argc != 2) {
     reply_error(seq, F("SYNTAX"));
-    Serial.print(command);
-    Serial.print(F(" takes no values\n"));
+    out.print(command);
+    out.print(F(" takes no values"));
+    out.end_line();
     return false;
   }
   if (command == 'S') {
@@ -309,12 +343,12 @@ static bool command_no_values(uint16_t seq, char command, uint8_t argc) {
     print_values(output_q8);
   }
   if (command == 'Q') {
-    Serial.print(' ');
-    Serial.print(attached_mask);
-    Serial.print(' ');
-    Serial.print(watchdog_tripped ? 1 : 0);
+    out.print(' ');
+    out.print(attached_mask);
+    out.print(' ');
+    out.print(watchdog_tripped ? 1 : 0);
   }
-  Serial.print('\n');
+  out.end_line();
   return true;
 }
 
@@ -325,12 +359,14 @@ static void handle_line(char *text) {
   int32_t seq = argc >= 2 ? parse_u16(args[1]) : -1;
   if (seq < 0) {
     reply_error(-1, F("SYNTAX"));
-    Serial.print(F("expected <command> <seq 0..65535> [values]\n"));
+    out.print(F("expected <command> <seq 0..65535> [values]"));
+    out.end_line();
     return;
   }
   if (argc > ARG_MAX) {
     reply_error(seq, F("SYNTAX"));
-    Serial.print(F("too many values\n"));
+    out.print(F("too many values"));
+    out.end_line();
     return;
   }
   bool valid = false;
@@ -345,12 +381,45 @@ static void handle_line(char *text) {
     case 'D': valid = command_no_values(seq, command, argc); break;
     default:
       reply_error(seq, F("UNKNOWN"));
-      Serial.print(F("commands are H T R W Q S D\n"));
+      out.print(F("commands are H T R W Q S D"));
+      out.end_line();
   }
   if (valid) {
     last_valid_ms = millis();
     watchdog_tripped = false;
   }
+}
+
+// True for a line of spaces only (ignored, as blank lines are).
+static bool is_blank(const char *text, uint8_t length) {
+  for (uint8_t i = 0; i < length; i++) {
+    if (text[i] != ' ') return false;
+  }
+  return true;
+}
+
+// True when the line ends in " *HHHH" and HHHH is the CRC-16 of the characters before it;
+// the check is then cut off the line.
+static bool strip_check(char *text, uint8_t length) {
+  if (length < CHECK_LENGTH) return false;
+  char *check = text + length - CHECK_LENGTH;
+  if (check[0] != ' ' || check[1] != '*') return false;
+  uint16_t crc = 0xFFFF, given = 0;
+  for (char *c = text; c < check; c++) crc = crc16_update(crc, (uint8_t)*c);
+  for (uint8_t i = 2; i < CHECK_LENGTH; i++) {
+    char d = check[i];
+    uint8_t digit;
+    if (d >= '0' && d <= '9') {
+      digit = d - '0';
+    } else if (d >= 'A' && d <= 'F') {
+      digit = d - 'A' + 10;
+    } else {
+      return false;
+    }
+    given = (given << 4) | digit;
+  }
+  *check = '\0';
+  return given == crc;
 }
 
 static void check_watchdog() {
@@ -360,15 +429,16 @@ static void check_watchdog() {
   cli();
   for (uint8_t i = 0; i < CHANNEL_COUNT; i++) target_q8[i] = output_q8[i];
   sei();
-  Serial.print(F("# WATCHDOG hold"));
+  out.print(F("# WATCHDOG hold"));
   print_values(output_q8);
-  Serial.print('\n');
+  out.end_line();
 }
 
 void setup() {
   Serial.begin(115200);
   start_pulse_timer();
-  Serial.print(F("# " FIRMWARE_NAME " " FIRMWARE_VERSION " ready\n"));
+  out.print(F("# " FIRMWARE_NAME " " FIRMWARE_VERSION " ready"));
+  out.end_line();
 }
 
 void loop() {
@@ -378,10 +448,19 @@ void loop() {
     if (c == '\n') {
       if (line_overflow) {
         reply_error(-1, F("TOOLONG"));
-        Serial.print(F("lines are at most 47 characters\n"));
+        out.print(F("lines are at most 47 characters"));
+        out.end_line();
       } else {
         line[line_length] = '\0';
-        handle_line(line);
+        if (is_blank(line, line_length)) {
+          // blank line: ignored
+        } else if (strip_check(line, line_length)) {
+          handle_line(line);
+        } else {
+          reply_error(-1, F("CHECK"));
+          out.print(F("line check missing or wrong"));
+          out.end_line();
+        }
       }
       line_length = 0;
       line_overflow = false;

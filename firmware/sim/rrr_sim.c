@@ -10,6 +10,9 @@
  *                 firmware's millis() and the host's clock agree)
  *   -t SECONDS    stop after this much simulated time (default: run until SIGINT/SIGTERM)
  *
+ * SIGUSR1 resets the MCU, as the reset button or a brown-out would: the firmware restarts and
+ * prints its banner, with its default settings.
+ *
  * Prints "PTY <path>" on stdout once the serial bridge is up (open that path at any baud rate),
  * and "SPEED <simulated seconds> <wall seconds>" when it stops.
  */
@@ -32,6 +35,7 @@
 #define TICK_CYCLES 160000   /* a time line in the pulse log every 10 ms of simulated time */
 
 static volatile sig_atomic_t stop_requested = 0;
+static volatile sig_atomic_t reset_requested = 0;
 static FILE *pulse_log = NULL;
 static uint32_t pin_level[3] = {0, 0, 0};
 static const int ARDUINO_PIN[3] = {9, 10, 11};
@@ -40,6 +44,11 @@ static avr_t *the_avr = NULL; /* the one simulated MCU, read by the pin hook for
 static void on_signal(int signum) {
 	(void)signum;
 	stop_requested = 1;
+}
+
+static void on_reset_signal(int signum) {
+	(void)signum;
+	reset_requested = 1;
 }
 
 static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param) {
@@ -116,6 +125,8 @@ int main(int argc, char *argv[]) {
 	action.sa_handler = on_signal;
 	sigaction(SIGINT, &action, NULL);
 	sigaction(SIGTERM, &action, NULL);
+	action.sa_handler = on_reset_signal;
+	sigaction(SIGUSR1, &action, NULL);
 
 	/* uart_pty prints its own chatter on stdout; ours is the one line starting with "PTY ". */
 	static uart_pty_t uart;
@@ -129,6 +140,11 @@ int main(int argc, char *argv[]) {
 	avr_cycle_count_t next_check = THROTTLE_CYCLES, next_tick = 0;
 	int state = cpu_Running;
 	while (!stop_requested && state != cpu_Done && state != cpu_Crashed) {
+		if (reset_requested) {
+			reset_requested = 0;
+			avr_reset(avr);
+			state = cpu_Running;
+		}
 		state = avr_run(avr);
 		if (avr->cycle < next_check) continue;
 		next_check = avr->cycle + THROTTLE_CYCLES;

@@ -69,7 +69,8 @@ def _servo(args) -> int:
         link = None
         if not options.dry_run:
             link = stack.enter_context(ServoLink.open(
-                options.port, timeout=options.timeout_s, boot_wait=options.boot_wait_s))
+                options.port, timeout=options.timeout_s, boot_wait=options.boot_wait_s,
+                on_reset=args.on_reset))
             print(f"{options.port}: {link.firmware}", file=sys.stderr, flush=True)
         record = mirror(plan, link, viewer=viewer, log_path=args.log,
                         progress=None if options.dry_run else progress_printer(),
@@ -112,6 +113,9 @@ def add_servo(sub) -> None:
                         help="reply timeout (default 0.5 s)")
     parser.add_argument("--boot-wait", type=float, default=2.0, metavar="S",
                         help="wait after opening the port: a UNO resets then (default 2 s)")
+    parser.add_argument("--on-reset", choices=("restore", "raise"), default="restore",
+                        help="a board reset mid-run: re-apply the settings and resume from the "
+                        "last known position (default), or stop with an error")
     parser.add_argument("--settle", type=float, default=1.0, metavar="S",
                         help="pause at the start pose before streaming (default 1 s)")
     parser.set_defaults(handler=_servo)

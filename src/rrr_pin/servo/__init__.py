@@ -4,7 +4,7 @@ from .calibration import DEFAULT_CALIBRATION, Calibration, ServoCalibration
 from .emulator import ServoEmulator
 from .link import ServoLink
 from .mirror import mirror, plan_mirroring
-from .protocol import ServoError
+from .protocol import ServoError, ServoReset
 
 __all__ = [
     "DEFAULT_CALIBRATION",
@@ -13,6 +13,7 @@ __all__ = [
     "ServoEmulator",
     "ServoError",
     "ServoLink",
+    "ServoReset",
     "mirror",
     "plan_mirroring",
 ]

@@ -4,6 +4,12 @@ One command in flight: every command waits for its own reply (matched by sequenc
 before the next is sent, so the UNO's 64-byte receive buffer never overflows. Replies to
 earlier commands (duplicates, late replies) are recognised and skipped; anything else, a
 timeout or a vanished port raises a `ServoError` that names the last acknowledged command.
+After a timeout or a garbled reply the next command first resynchronises (drains the line to
+a quiet boundary and shakes hands again), so a late tail is never read as an answer. A boot
+banner after the handshake means the board reset and lost its settings: by default
+(``on_reset="restore"``) the link shakes hands, re-applies its rate limit and watchdog, sends
+the last known position (taken at once, as the first target after a reset is) and then the
+command in flight; with ``on_reset="raise"`` it raises `ServoReset` instead.
 
 Example (needs a board on the port, so it is not a doctest)::
 
@@ -24,6 +30,9 @@ from dataclasses import dataclass
 from ..errors import InvalidInput, InvalidType, as_scalar
 from .protocol import (
     BAUD_RATE,
+    CHECK_LENGTH,
+    FIRMWARE_NAME,
+    PROTOCOL_MAJOR,
     SEQ_MODULUS,
     ErrorReply,
     Notice,
@@ -32,9 +41,11 @@ from .protocol import (
     ServoError,
     ServoProtocolError,
     ServoRefused,
+    ServoReset,
     ServoTimeout,
     format_command,
     parse_line,
+    quote,
 )
 
 try:
@@ -46,6 +57,10 @@ except ImportError:  # not POSIX
 
 BOOT_WAIT = 2.0
 """Wait after opening a port [s]: opening resets a real UNO, whose bootloader needs ~1.6 s."""
+REPLY_MAX = 128
+"""Longest reply read before it counts as garbage [bytes] (the longest valid one has ~60)."""
+ON_RESET = ("restore", "raise")
+
 
 
 @dataclass(frozen=True)
@@ -71,16 +86,30 @@ class ServoLink:
             reset_input_buffer, close).
         name: the port's name, for messages.
         timeout: how long to wait for each reply [s].
+        on_reset: what a board reset mid-run does: "restore" (re-apply the settings, go to
+            the last known position, resend the command in flight) or "raise" (`ServoReset`).
 
     Attributes:
         firmware: the H reply's text, e.g. "rrr_servo 1.0.0".
         last_ack: the `Reply` to the last acknowledged command (None before any).
         notices: the ``#`` lines received so far (boot banner, watchdog reports).
         skipped: number of stale replies (duplicates or late) recognised and skipped.
+        resets: board resets detected after the handshake.
+        resyncs: resynchronisations done after a timeout or a garbled reply.
+        known_outputs_us: the outputs last reported by the board [us] (None before any).
     """
 
-    def __init__(self, port, name: str = "port", timeout: float = 0.5):
+    def __init__(self, port, name: str = "port", timeout: float = 0.5,
+                 on_reset: str = "restore"):
         timeout = as_scalar("timeout", timeout, above=0.0, unit="s")
+        if on_reset not in ON_RESET:
+            raise InvalidInput("on_reset", on_reset, f"one of {', '.join(ON_RESET)}")
+        self.on_reset = on_reset
+        self.resets = self.resyncs = 0
+        self.known_outputs_us: tuple[int, int, int] | None = None
+        self._settings: dict[str, tuple] = {}  # letter -> values of the acknowledged R, W
+        self._resync_needed = False
+        self._restoring = False
         self.port, self.name, self.timeout = port, name, timeout
         self.firmware = None
         self.last_ack: Reply | None = None
@@ -91,7 +120,7 @@ class ServoLink:
 
     @classmethod
     def open(cls, port_name: str, *, timeout: float = 0.5, boot_wait: float = BOOT_WAIT,
-             attempts: int = 5) -> ServoLink:
+             attempts: int = 5, on_reset: str = "restore") -> ServoLink:
         """Open `port_name` at 115200 baud, wait `boot_wait` [s] and shake hands.
 
         Raises:
@@ -104,7 +133,11 @@ class ServoLink:
             port = serial.Serial(port_name, BAUD_RATE, timeout=timeout, write_timeout=timeout)
         except (serial.SerialException, OSError) as exc:
             raise ServoDisconnected(port_name, f"cannot open it: {exc}") from None
-        link = cls(port, port_name, timeout)
+        try:
+            link = cls(port, port_name, timeout, on_reset)
+        except BaseException:
+            port.close()
+            raise
         try:
             time.sleep(boot_wait)
             link.handshake(attempts)
@@ -131,13 +164,24 @@ class ServoLink:
 
     # commands --------------------------------------------------------------------------
     def handshake(self, attempts: int = 5) -> str:
-        """Discard what the board sent so far, send H until it answers; return its firmware."""
+        """Discard what the board sent so far, send H until it answers; return its firmware.
+
+        Raises:
+            ServoTimeout: no answer after `attempts` tries.
+            ServoProtocolError: the firmware speaks another protocol version.
+        """
+        self._resync_needed = False
         for _ in range(attempts):
             self._drain()
             try:
-                reply = self.command("H")
-            except (ServoTimeout, ServoProtocolError):
+                reply = self._exchange("H", ())
+            except (ServoTimeout, ServoProtocolError, _BoardReset):
                 continue  # still booting, or noise from the reset: flush and ask again
+            version = reply.text.split()[1]
+            if version.split(".")[0] != str(PROTOCOL_MAJOR):
+                raise ServoProtocolError(reply.describe(), f"firmware {reply.text} speaks "
+                                         f"protocol {version}, this host {PROTOCOL_MAJOR}.x: "
+                                         f"flash firmware/rrr_servo", self.last_ack)
             self.firmware = reply.text
             return self.firmware
         raise ServoTimeout("H", self.timeout * attempts, self.last_ack,
@@ -156,12 +200,18 @@ class ServoLink:
         return self.command("T", pulses, check=wrong_echo)
 
     def set_rate(self, rates_us_per_s) -> Reply:
-        """Set the rate limits [us/s] of the three outputs."""
-        return self.command("R", _integers("rates_us_per_s", rates_us_per_s))
+        """Set the rate limits [us/s] of the three outputs (re-applied after a reset)."""
+        return self._setting("R", _integers("rates_us_per_s", rates_us_per_s))
 
     def set_watchdog(self, milliseconds: int) -> Reply:
-        """Hold the servos if no valid command comes for `milliseconds` [ms] (0: never)."""
-        return self.command("W", _integers("milliseconds", [milliseconds]))
+        """Hold the servos if no valid command comes for `milliseconds` [ms] (0: never);
+        re-applied after a reset."""
+        return self._setting("W", _integers("milliseconds", [milliseconds]))
+
+    def _setting(self, letter: str, values: tuple) -> Reply:
+        reply = self.command(letter, values)
+        self._settings[letter] = values
+        return reply
 
     def query(self) -> BoardState:
         """Return the board's targets, outputs, attached channels and watchdog state."""
@@ -203,10 +253,43 @@ class ServoLink:
         `check(reply)` may return a reason to refuse the reply (a ServoProtocolError); a
         refused reply never becomes `last_ack`.
         """
+        if self._resync_needed:
+            self.resyncs += 1
+            self.handshake(attempts=3)
+        try:
+            return self._exchange(letter, values, check)
+        except _BoardReset as reset:
+            self.resets += 1
+            if self.on_reset == "raise" or self._restoring:
+                self._resync_needed = True
+                raise ServoReset(reset.banner, self.last_ack) from None
+        self.restore()
+        return self._exchange(letter, values, check)
+
+    def restore(self) -> None:
+        """After a board reset: shake hands, re-apply the rate limit and watchdog, and send
+        the last known outputs as the target (taken at once after a reset), so that motion
+        resumes from a known position at the host's rate limit."""
+        self._restoring = True
+        try:
+            self.handshake(attempts=3)
+            for letter in ("R", "W"):
+                if letter in self._settings:
+                    self._exchange(letter, self._settings[letter])
+            if self.known_outputs_us is not None:
+                self._exchange("T", self.known_outputs_us)
+        finally:
+            self._restoring = False
+
+    def _exchange(self, letter: str, values, check=None) -> Reply:
+        """One command and its reply, no resync or reset handling; see `command`."""
+        if self.firmware is not None:
+            self._read_between()
         self._seq = (self._seq + 1) % SEQ_MODULUS
         seq = self._seq
-        line = format_command(letter, seq, values)
-        self._io(self.port.write, (line + "\n").encode("ascii"))
+        wire = format_command(letter, seq, values)
+        line = wire[:-CHECK_LENGTH]  # messages quote the command without its check field
+        self._io(self.port.write, (wire + "\n").encode("ascii"))
         deadline = time.monotonic() + self.timeout
         try:
             while True:
@@ -216,8 +299,11 @@ class ServoLink:
                 except ServoProtocolError as exc:
                     raise ServoProtocolError(exc.line, f"answer to {line!r} is garbage",
                                              self.last_ack) from None
+                received = received[:-CHECK_LENGTH]  # its check field was right
                 if isinstance(message, Notice):
                     self.notices.append(message.text)
+                    if self.firmware is not None and _is_banner(message.text):
+                        raise _BoardReset(message.text)
                     continue
                 if message.seq != seq:
                     if message.seq in self._recent:
@@ -234,9 +320,41 @@ class ServoLink:
                 if reason is not None:
                     raise ServoProtocolError(received, reason, self.last_ack)
                 self.last_ack = message
+                self._note_outputs(message)
                 return message
+        except (ServoTimeout, ServoProtocolError):
+            self._resync_needed = True  # a late tail must not be read as the next answer
+            raise
         finally:
             self._recent.append(seq)  # whatever happened, a later reply to it is stale
+
+    def _read_between(self) -> None:
+        """Read what arrived since the last reply before sending: a boot banner there means
+        the board reset, and the next command must not reach a board with default settings.
+        Late replies to earlier commands are skipped; noise or a reply to a command never
+        sent is a `ServoProtocolError`, as while a command is in flight."""
+        while self._io(getattr, self.port, "in_waiting", 0):
+            try:
+                received = self._read_line("(nothing)", time.monotonic() + self.timeout)
+                message = parse_line(received)
+            except (ServoTimeout, ServoProtocolError) as exc:
+                self._resync_needed = True
+                raise ServoProtocolError(getattr(exc, "line", b""), "garbage between two "
+                                         "commands", self.last_ack) from None
+            if isinstance(message, Notice):
+                self.notices.append(message.text)
+                if _is_banner(message.text):
+                    raise _BoardReset(message.text)
+            elif message.seq in self._recent:
+                self.skipped += 1
+            else:
+                raise ServoProtocolError(received, f"answers sequence number {message.seq}, "
+                                         f"which this link never sent", self.last_ack)
+
+    def _note_outputs(self, reply: Reply) -> None:
+        outputs = {"T": slice(3, 6), "Q": slice(3, 6), "S": slice(0, 3)}.get(reply.command)
+        if outputs is not None:
+            self.known_outputs_us = tuple(reply.values[outputs])
 
     def _drain(self, quiet: float = 0.05, limit: float = 1.0) -> None:
         """Discard input until the line has been quiet for `quiet` [s] (at most `limit` [s]).
@@ -256,9 +374,12 @@ class ServoLink:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise ServoTimeout(sent, self.timeout, self.last_ack,
-                                   f" (partial line {data!r})" if data else "")
+                                   f" (partial line {quote(data)})" if data else "")
             self._io(setattr, self.port, "timeout", remaining)  # pyserial reconfigures here
-            data += self._io(self.port.readline)
+            data += self._io(self.port.readline, REPLY_MAX + 1 - len(data))
+            if len(data) > REPLY_MAX and not data.endswith(b"\n"):
+                raise ServoProtocolError(data, f"no line end within {REPLY_MAX} bytes of "
+                                         f"the answer to {sent!r}", self.last_ack)
             if data.endswith(b"\n"):
                 try:
                     return data.decode("ascii").rstrip("\r\n")
@@ -272,6 +393,19 @@ class ServoLink:
         except _PORT_ERRORS as exc:  # pyserial's SerialException is an OSError
             raise ServoDisconnected(self.name, f"lost ({type(exc).__name__}: {exc})",
                                     self.last_ack) from None
+
+
+class _BoardReset(Exception):
+    """Internal: a boot banner arrived after the handshake."""
+
+    def __init__(self, banner: str):
+        self.banner = banner
+
+
+def _is_banner(text: str) -> bool:
+    """True for the firmware's boot banner, "rrr_servo <version> ready"."""
+    fields = text.split()
+    return len(fields) == 3 and fields[0] == FIRMWARE_NAME and fields[2] == "ready"
 
 
 def _integers(name: str, values) -> tuple[int, ...]:

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import InvalidInput, as_scalar
 from ..sim import trajectory as trajectories
 from .calibration import Calibration
-from .protocol import Reply, format_command
+from .protocol import CHECK_LENGTH, Reply, format_command
 
 LOG_COLUMNS = (
     ["sample", "time_s", "sent_s"]
@@ -276,7 +276,8 @@ class DryRunLink:
 
     It numbers commands as a real link does from its handshake (``H 1``) on, and its outputs
     reach every target at once, so each `wait_settled` costs one ``Q``: the lines passed to
-    `echo` (and kept in `sent`) are those a real run sends to a board that keeps up.
+    `echo` (and kept in `sent`) are those a real run sends to a board that keeps up, shown
+    without their check fields.
     """
 
     def __init__(self, echo=None):
@@ -286,7 +287,7 @@ class DryRunLink:
 
     def _command(self, letter: str, values=()) -> None:
         self._seq += 1
-        line = format_command(letter, self._seq, values)
+        line = format_command(letter, self._seq, values)[:-CHECK_LENGTH]
         self.sent.append(line)
         if self.echo is not None:
             self.echo(line)

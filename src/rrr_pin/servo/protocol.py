@@ -1,7 +1,8 @@
 """The rrr_servo line protocol: commands, replies and the errors of the servo link.
 
-One ASCII line per message, ``'\\n'``-terminated, at 115200 baud. The host sends
-``<letter> <seq> [values]``; the board answers ``OK <seq> <letter> [values]`` or
+One ASCII line per message, ``'\\n'``-terminated, at 115200 baud, each ending in a check
+field `` *HHHH`` (the CRC-16/CCITT-FALSE of the characters before it, upper-case hex). The
+host sends ``<letter> <seq> [values]``; the board answers ``OK <seq> <letter> [values]`` or
 ``ERR <seq> <CODE> <text>``; lines that start with ``#`` are notices (boot banner, watchdog)
 and may come at any time. docs/servo-protocol.md is the full specification; this module only
 formats and parses, it does no I/O.
@@ -9,6 +10,8 @@ formats and parses, it does no I/O.
 
 from __future__ import annotations
 
+import binascii
+import re
 from dataclasses import dataclass
 
 from ..errors import InvalidInput, InvalidType, RrrPinError, as_scalar
@@ -16,17 +19,24 @@ from ..errors import InvalidInput, InvalidType, RrrPinError, as_scalar
 BAUD_RATE = 115200
 """Serial speed of the board [bit/s]."""
 FIRMWARE_NAME = "rrr_servo"
+PROTOCOL_MAJOR = 2
+"""Major version of the protocol (lines with a check field); the H reply must match it."""
 PULSE_RANGE_US = (500, 2500)
 """Pulse widths the firmware accepts [us]; anything outside is refused (ERR RANGE)."""
 LINE_MAX = 47
-"""Longest line the firmware takes, without the newline [characters]."""
+"""Longest line the firmware takes, check field included, without the newline [characters]."""
+CHECK_LENGTH = 6
+"""Length of the check field " *HHHH" [characters]."""
+QUOTE_MAX = 80
+"""Longest piece of a received line quoted in an error message [characters]."""
 SEQ_MODULUS = 65536
 """Sequence numbers run 0..65535 and wrap."""
 COMMANDS = {"H": 0, "T": 3, "R": 3, "W": 1, "Q": 0, "S": 0, "D": 0}
 """Command letter -> number of values it takes."""
 REPLY_VALUES = {"H": 6, "T": 6, "R": 3, "W": 1, "Q": 8, "S": 3, "D": 0}
 """Command letter -> number of fields after ``OK <seq> <letter>`` in its reply."""
-ERROR_CODES = ("SYNTAX", "RANGE", "UNKNOWN", "TOOLONG")
+ERROR_CODES = ("SYNTAX", "RANGE", "UNKNOWN", "TOOLONG", "CHECK")
+_CHECK = re.compile(rb" \*([0-9A-F]{4})\Z")
 
 
 class ServoError(RrrPinError, RuntimeError):
@@ -65,7 +75,7 @@ class ServoProtocolError(ServoError):
 
     def __init__(self, line, reason: str, last_ack=None):
         self.line = line
-        super().__init__(f"unexpected reply {line!r}: {reason}", last_ack)
+        super().__init__(f"unexpected reply {quote(line)}: {reason}", last_ack)
 
 
 class ServoRefused(ServoError):
@@ -79,6 +89,22 @@ class ServoRefused(ServoError):
     def __init__(self, command: str, code: str, text: str, last_ack=None):
         self.command, self.code, self.text = command, code, text
         super().__init__(f"board refused {command!r}: {code} {text}", last_ack)
+
+
+class ServoReset(ServoError):
+    """The board reset during the run (its boot banner arrived after the handshake): its rate
+    limit and watchdog are back to their defaults and it takes the next target at once.
+
+    Attributes:
+        banner: the banner's text.
+    """
+
+    def __init__(self, banner: str, last_ack=None):
+        self.banner = banner
+        super().__init__(f"the board reset ({banner!r}): its rate limit and watchdog are the "
+                         f"defaults again and it would take the next target at once; nothing "
+                         f"more was sent (use on_reset='restore' to re-apply the settings and "
+                         f"resume from the last known position)", last_ack)
 
 
 class ServoDisconnected(ServoError):
@@ -141,10 +167,46 @@ class Notice:
     text: str
 
 
-def format_command(command: str, seq: int, values=()) -> str:
-    """Return the line for `command` with sequence number `seq` and integer `values`.
+def quote(data) -> str:
+    """`data` (str or bytes) as repr for a message, cut to `QUOTE_MAX` characters."""
+    text = repr(data)
+    return text if len(text) <= QUOTE_MAX else (
+        f"{text[:QUOTE_MAX]}... ({len(data)} characters)")
 
-    The longest line, "T 65535 65535 65535 65535", has 25 characters: always within
+
+def line_check(payload: bytes) -> str:
+    """The check field's four hex digits for `payload`: CRC-16/CCITT-FALSE (polynomial
+    0x1021, initial value 0xFFFF), upper case.
+
+    >>> line_check(b"123456789")
+    '29B1'
+    """
+    return f"{binascii.crc_hqx(payload, 0xFFFF):04X}"
+
+
+def frame(payload: str) -> str:
+    """Return `payload` with its check field appended (no newline)."""
+    return f"{payload} *{line_check(payload.encode('ascii'))}"
+
+
+def unframe(line: bytes) -> bytes | None:
+    """Return the payload of `line` (bytes, no newline) if its check field is right, else None.
+
+    Exactly as strict as the firmware: the line must end in a space, an asterisk and four
+    upper-case hex digits equal to the CRC-16 of every byte before that space.
+    """
+    match = _CHECK.search(line)
+    if match is None or len(line) < CHECK_LENGTH:
+        return None
+    payload = line[:-CHECK_LENGTH]
+    return payload if line_check(payload) == match.group(1).decode() else None
+
+
+def format_command(command: str, seq: int, values=()) -> str:
+    """Return the line (check field included) for `command` with sequence number `seq` and
+    integer `values`.
+
+    The longest line, "R 65535 65535 65535 65535 *HHHH", has 31 characters: always within
     `LINE_MAX`.
 
     Raises:
@@ -162,15 +224,21 @@ def format_command(command: str, seq: int, values=()) -> str:
     seq = as_scalar("sequence number", seq, minimum=0, maximum=SEQ_MODULUS - 1, integer=True)
     values = [as_scalar(f"{command} value", value, minimum=0, maximum=65535, integer=True)
               for value in values]
-    return " ".join([command, str(seq), *map(str, values)])
+    return frame(" ".join([command, str(seq), *map(str, values)]))
 
 
 def parse_line(line: str):
-    """Return the `Reply`, `ErrorReply` or `Notice` that `line` (no newline) holds.
+    """Return the `Reply`, `ErrorReply` or `Notice` that `line` (no newline, check field
+    included) holds.
 
     Raises:
-        ServoProtocolError: for anything else (noise, a truncated or malformed reply).
+        ServoProtocolError: for anything else (noise, a truncated or malformed reply, a
+            missing or wrong check field).
     """
+    payload = unframe(line.encode("ascii", "replace"))
+    if payload is None:
+        raise ServoProtocolError(line, "its check field is missing or wrong")
+    line = payload.decode("ascii")
     if line.startswith("#"):
         return Notice(line[1:].strip())
     fields = line.split()
