@@ -26,6 +26,8 @@ from ..errors import InvalidInput, InvalidType, as_scalar
 
 _NAME = re.compile(r"[A-Za-z0-9_.+%-]+")
 """Characters allowed in `RobotParams.name`."""
+MAX_INERTIA_ERROR = 100.0
+"""Largest relative mass and inertia error (x101): beyond it the model is no longer the robot."""
 _UNITS = {"length": "m", "circumradius": "m", "mass": "kg", "inertia_z": "kg m^2"}
 
 
@@ -173,8 +175,10 @@ class RobotParams:
         )
 
     def with_inertia_error(self, fraction: float, name: str | None = None) -> RobotParams:
-        """Return the same geometry with every mass and inertia multiplied by (1 + fraction)."""
-        k = 1.0 + as_scalar("inertia error fraction", fraction, above=-1.0)
+        """Return the same geometry with every mass and inertia multiplied by (1 + fraction),
+        fraction in (-1, `MAX_INERTIA_ERROR`]."""
+        k = 1.0 + as_scalar("inertia error fraction", fraction, above=-1.0,
+                            maximum=MAX_INERTIA_ERROR)
 
         def body(p):
             return replace(p, mass=p.mass * k, inertia_z=p.inertia_z * k)

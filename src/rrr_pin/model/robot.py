@@ -150,7 +150,12 @@ class Robot:
             SingularConfiguration: at or near a parallel singularity (W is unbounded).
         """
         q, dq_active = self._state(q_active, dq_active, pose)
-        return self.closures.projection(q) @ dq_active
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
+            dq = self.closures.projection(q) @ dq_active
+        if not np.all(np.isfinite(dq)):
+            raise InvalidInput("dq_active", dq_active, "rates small enough for finite joint "
+                               "velocities")
+        return dq
 
     def pose_velocity(self, q_active, dq_active, pose=None) -> np.ndarray:
         """Return the platform velocity (x-dot, y-dot, phi-dot) [m/s, m/s, rad/s]."""
@@ -215,7 +220,11 @@ class Robot:
             # the fast path raises InvalidInput itself when h_hat overflows (huge rates)
             return fast.terms(q_active, dq_active, pose)
         q, dq_active = self._state(q_active, dq_active, pose, reference=True)
-        M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
+            M_hat, h_hat, _, _ = self.dynamics.terms(q, dq_active)
+        if not (np.all(np.isfinite(M_hat)) and np.all(np.isfinite(h_hat))):
+            raise InvalidInput("dq_active", dq_active, "rates small enough for finite Coriolis "
+                               "and centrifugal torques")
         return M_hat, h_hat, self.pose_of(q)
 
     def mass_matrix(self, q_active, pose=None) -> np.ndarray:

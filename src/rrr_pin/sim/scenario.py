@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 
 from ..control import CONTROLLERS
 from ..errors import InvalidInput, InvalidType, as_scalar
-from ..model.params import PROFILES, profile
+from ..model.params import MAX_INERTIA_ERROR, PROFILES, profile
 from ..model.robot import Robot
 from .disturbance import DISTURBANCES
 from .metrics import metrics
@@ -57,7 +57,8 @@ class Scenario:
             if not (isinstance(value, str) and value in allowed):
                 raise InvalidInput(f"scenario.{key}", value, f"one of {', '.join(allowed)}")
         as_scalar("scenario.seed", self.seed, minimum=0, integer=True)
-        as_scalar("scenario.model_error", self.model_error, above=-1.0)
+        as_scalar("scenario.model_error", self.model_error, above=-1.0,
+                  maximum=MAX_INERTIA_ERROR)
         as_scalar("scenario.initial_error", self.initial_error, unit="rad")
         as_scalar("scenario.control_rate", self.control_rate, above=0.0, unit="Hz")
         as_scalar("scenario.substeps", self.substeps, minimum=1, integer=True)

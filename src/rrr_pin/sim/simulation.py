@@ -27,13 +27,14 @@ from ..errors import (
     InvalidInput,
     RrrPinError,
     SingularConfiguration,
+    as_scalar,
     as_vector,
 )
 from ..fast.kernels import OK
 from ..fast.loop import closed_loop, loop_ready
 from ..model.robot import fast_terms_of
 from .result import SimulationError, SimulationResult
-from .trajectory import Reference, sample, time_grid
+from .trajectory import Reference, check_integration_steps, sample, time_grid
 
 TIMED_STEPS = 100
 """Recorded states at which `controller.compute` is re-timed after a compiled run."""
@@ -133,7 +134,7 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         "disturbance": "none" if disturbance is None else disturbance.name,
         "seed": int(seed),
         "control_rate_hz": float(control_rate),
-        "substeps": substeps,
+        "substeps": run.substeps,
         "zero_order_hold": bool(zero_order_hold),
         "compiled_loop": ran_compiled,
         "initial_error_rad": run.initial_error.tolist(),
@@ -151,10 +152,9 @@ def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, s
     """Validate the run's settings and build what both loops share."""
     duration = trajectory.duration if duration is None else duration
     times = time_grid(duration, control_rate)
-    if not (isinstance(substeps, int) and substeps >= 1):
-        raise InvalidInput("substeps", substeps, "an integer >= 1")
-    if torque_limit is not None and not torque_limit > 0:
-        raise InvalidInput("torque_limit", torque_limit, "None or a positive torque [N m]")
+    substeps = check_integration_steps(len(times) - 1, substeps)
+    if torque_limit is not None:
+        torque_limit = as_scalar("torque_limit", torque_limit, above=0.0, unit="N m")
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InvalidInput("seed", seed, "an integer >= 0")
     ref = sample(plant, trajectory, times)
@@ -294,11 +294,17 @@ def _python_loop(plant, controller, run: _Run, zero_order_hold, trajectory, prog
                 progress(k / (n - 1))
             if k == n - 1:
                 break
+            if not np.all(np.isfinite(tau)):
+                raise SimulationError(f"the commanded torque is not finite ({tau} N m)", t,
+                                      "diverged")
             d = run.disturbance[k]
-            for j in range(run.substeps):
-                f = (body.held(tau + d) if zero_order_hold
-                     else body.continuous(controller, trajectory, t + j * dt, d, ref.q[k]))
-                q, dq = _rk4(f, q, dq, dt)
+            try:
+                for j in range(run.substeps):
+                    f = (body.held(tau + d) if zero_order_hold
+                         else body.continuous(controller, trajectory, t + j * dt, d, ref.q[k]))
+                    q, dq = _rk4(f, q, dq, dt)
+            except InvalidInput as exc:  # an RK4 stage too large for the dynamics to evaluate
+                raise SimulationError(f"the state diverged ({exc})", t, "diverged") from None
             if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
                 raise SimulationError("the state diverged (non-finite)", t, "diverged")
     except _ModelFailure as failure:
