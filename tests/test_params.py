@@ -39,7 +39,7 @@ def test_prototype_is_geometrically_similar_at_0_7():
         (lambda: RobotParams(platform=PlatformParams(0.4, 1, 1)), r"below base_side/sqrt\(3\)"),
         (lambda: profile("huge"), r"profile: expected one of paper, prototype, got 'huge'"),
         (lambda: RobotParams().scaled(0), r"factor: expected a finite number in \(0, 1000\)"),
-        (lambda: RobotParams().with_inertia_error(-1.5), rr"in \(-1, 100\]"),
+        (lambda: RobotParams().with_inertia_error(-1.5), r"in \(-1, 100\]"),
     ],
 )
 def test_invalid_params_name_field_and_range(build, match):
