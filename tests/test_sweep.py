@@ -176,7 +176,7 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
     (lambda c: c["sweep"].update(speed=2), r"\[sweep\]\.speed: unknown key; allowed: chunk"),
     (lambda c: c["sweep"].update(design="lhs"), r"\[sweep\]\.design: 'lhs'; allowed: grid"),
     (lambda c: c["grid"].update(model_error=[0.0, -2.0]),
-     r"\[grid\]\.model_error = -2\.0: scenario\.model_error: expected a finite number > -1"),
+     r"\[grid\]\.model_error = -2\.0: scenario\.model_error: expected a finite number in \(-1, "),
     (lambda c: c["grid"].update(model_error=[0.1, 0.1]), r"\[grid\]\.model_error: duplicate"),
     (lambda c: c["grid"].update(initial_error=[0.0]), r"\[grid\]\.initial_error: also fixed"),
     (lambda c: c["grid"].update(gravity=[1]), r"\[grid\]\.gravity: unknown key"),
@@ -200,7 +200,7 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
     (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
                 c.update(random={"samples": 20, "model_error": {"uniform": [-3.0, -2.0]}})),
      r"^\[random\]\.model_error\.uniform drew -2\.\d+: scenario\.model_error: expected a "
-     r"finite number > -1"),
+     r"finite number in \(-1, "),
     # 0 and 0.0 are one value
     (lambda c: c["grid"].update(model_error=[0, 0.0]), r"\[grid\]\.model_error: duplicate"),
     # TOML true is not a torque of 1 N m

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 
 
@@ -10,7 +11,7 @@ def _sweep(args) -> int:
     from ..sweep.report import write_report
     from ..sweep.run import run_sweep
 
-    config = SweepConfig.load(args.config)
+    config = SweepConfig.load(args.config, max_rollouts=math.inf if args.yes else None)
     where = args.scheduler or ("this process" if args.workers == 0 else
                                f"a local Dask cluster of {args.workers or 'all'} workers")
     print(f"sweep {config.name!r}: {len(config.plan)} rollouts on {where} -> {args.out}",
@@ -43,6 +44,8 @@ def add_sweep(sub) -> None:
                         "need rrr_pin installed)")
     parser.add_argument("--resume", action="store_true",
                         help="complete an interrupted sweep in DIR without redoing its rows")
+    parser.add_argument("--yes", action="store_true",
+                        help="run a design larger than [sweep].max_rollouts (default 100000)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-report", action="store_true",
                         help="skip summary.csv, the plots and SWEEP.md")

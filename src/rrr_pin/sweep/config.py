@@ -6,7 +6,9 @@ variants x disturbance seeds. TOML tables (``examples/sweep_small.toml`` shows t
 - ``[sweep]``: name, design ("grid" or "random"), controllers (list of "ctc", "smc", "nn"),
   seeds (a count n for 0..n-1, or a list), torque_limit [N m] (optional: a rollout whose
   torque exceeds it stops and is recorded as failed), chunk (rollouts per Dask task),
-  flush_rows / flush_seconds [s] (how often finished rows are written).
+  flush_rows / flush_seconds [s] (how often finished rows are written), max_rollouts (default
+  100 000: a larger design is refused before it is expanded, unless --yes), rollout_timeout
+  [s] (default 600: a rollout still running then ends as a row with status "timeout").
 - ``[scenario]``: fixed `Scenario` fields shared by every rollout (`SCENARIO_FIELDS`).
 - ``[grid]`` (design "grid"): a list of values per field; every combination is run.
 - ``[random]`` (design "random"): samples, seed, and per field {uniform = [lo, hi]},
@@ -39,7 +41,8 @@ SCENARIO_FIELDS = ("profile", "trajectory", "disturbance", "model_error", "initi
                    "duration", "control_rate", "substeps")
 """Scenario fields a sweep may fix ([scenario]) or vary ([grid] / [random])."""
 SWEEP_KEYS = {"name": "", "design": "grid", "controllers": None, "seeds": 1,
-              "torque_limit": None, "chunk": 4, "flush_rows": 100, "flush_seconds": 10.0}
+              "torque_limit": None, "chunk": 4, "flush_rows": 100, "flush_seconds": 10.0,
+              "max_rollouts": 100_000, "rollout_timeout": 600.0}
 """[sweep] keys and their defaults (controllers is required; no torque limit by default)."""
 
 
@@ -124,8 +127,8 @@ class SweepConfig:
         return self.raw.get("sweep", {}).get(key, SWEEP_KEYS[key])
 
     @classmethod
-    def load(cls, path: str | Path) -> SweepConfig:
-        """Read and validate a TOML sweep file."""
+    def load(cls, path: str | Path, max_rollouts=None) -> SweepConfig:
+        """Read and validate a TOML sweep file (`max_rollouts` as in `from_dict`)."""
         try:
             with open(path, "rb") as f:
                 raw = tomllib.load(f)
@@ -134,14 +137,22 @@ class SweepConfig:
         except OSError as exc:
             raise SweepConfigError(str(path), f"cannot read the sweep file "
                                    f"({exc.strerror or exc})") from None
-        return cls.from_dict(raw)
+        return cls.from_dict(raw, max_rollouts)
 
     @classmethod
-    def from_dict(cls, raw: dict) -> SweepConfig:
-        """Validate a sweep given as a dict of TOML tables and expand its design."""
+    def from_dict(cls, raw: dict, max_rollouts=None) -> SweepConfig:
+        """Validate a sweep given as a dict of TOML tables and expand its design.
+
+        `max_rollouts` overrides [sweep].max_rollouts (math.inf: no limit); a design with
+        more rollouts is refused before it is expanded."""
         _table("config", raw, ("sweep", "scenario", "grid", "random", "gains", "gain_grid"))
         sweep = _table("[sweep]", raw.get("sweep", {}), SWEEP_KEYS)
-        return cls(raw=raw, plan=tuple(_plan(raw, sweep)))
+        if max_rollouts is None:
+            max_rollouts = scalar_field("[sweep].max_rollouts", sweep.get(
+                "max_rollouts", SWEEP_KEYS["max_rollouts"]), minimum=1, integer=True)
+        scalar_field("[sweep].rollout_timeout", sweep.get(
+            "rollout_timeout", SWEEP_KEYS["rollout_timeout"]), above=0.0, unit="s")
+        return cls(raw=raw, plan=tuple(_plan(raw, sweep, max_rollouts)))
 
 
 def _check_scenario(field, fields_):
@@ -259,7 +270,23 @@ def _variants(raw, controllers, profiles):
     return out
 
 
-def _plan(raw, sweep):
+def _point_count(raw, design) -> int:
+    """How many design points `_points` will yield, counted without building them."""
+    if design == "random":
+        samples = raw.get("random", {}).get("samples", 1)
+        return samples if isinstance(samples, int) else 1
+    sizes = [len(v) for v in raw.get("grid", {}).values() if isinstance(v, list)]
+    return math.prod(sizes)
+
+
+def _refuse_large(count: int, max_rollouts) -> None:
+    if count > max_rollouts:
+        raise SweepConfigError("[sweep].max_rollouts", f"the design has {count} rollouts, more "
+                               f"than max_rollouts = {max_rollouts}; raise [sweep].max_rollouts "
+                               f"or pass --yes to run it all")
+
+
+def _plan(raw, sweep, max_rollouts=math.inf):
     from ..control import CONTROLLERS
 
     controllers = sweep.get("controllers")
@@ -282,9 +309,13 @@ def _plan(raw, sweep):
         scalar_field(f"[sweep].{key}", sweep.get(key, SWEEP_KEYS[key]), minimum=1, integer=True)
     scalar_field("[sweep].flush_seconds", sweep.get("flush_seconds", SWEEP_KEYS["flush_seconds"]),
                  above=0.0, unit="s")
+    _refuse_large(_point_count(raw, sweep.get("design", "grid")) * len(controllers)
+                  * len(seeds), max_rollouts)
     points = list(_points(raw, sweep.get("design", "grid")))
     profiles = {p.get("profile", "paper") for p in points}
     variants = _variants(raw, controllers, profiles)
+    _refuse_large(len(points) * len(seeds) * sum(len(variants[c]) for c in controllers),
+                  max_rollouts)
     index, seen = 0, set()
     for point in points:
         for controller in controllers:

@@ -53,8 +53,51 @@ SCHEMA = pa.schema(
 RESULTS_FILE, ROWS_DIR, MANIFEST_FILE = "results.parquet", "rows", "sweep.json"
 
 
+SCHEDULER_TIMEOUT = 10.0
+"""How long connecting to a Dask scheduler may take [s] before `SchedulerTimeout`."""
+
+
 class SweepError(RrrPinError, RuntimeError):
     """A sweep cannot run in its output directory (mixing sweeps, missing --resume)."""
+
+
+class SchedulerTimeout(SweepError):
+    """The Dask scheduler did not answer within the deadline.
+
+    Attributes:
+        address: the scheduler's address. timeout: the deadline [s].
+    """
+
+    def __init__(self, address: str, timeout: float):
+        self.address, self.timeout = address, float(timeout)
+        super().__init__(f"the Dask scheduler at {address} did not answer within {timeout:g} s"
+                         f" (is it a Dask scheduler, and reachable?)")
+
+
+class RolloutTimeout(RrrPinError, RuntimeError):
+    """A rollout ran past [sweep].rollout_timeout; its row gets status "timeout".
+
+    Attributes:
+        time: simulated time reached [s]. reason: "timeout".
+    """
+
+    reason = "timeout"
+
+    def __init__(self, limit_s: float, fraction: float):
+        self.limit_s, self.time = float(limit_s), None
+        super().__init__(f"the rollout ran past its time limit of {limit_s:g} s (wall clock) "
+                         f"at {100 * fraction:.0f} % of its run")
+
+
+def _deadline(limit_s: float):
+    """A `progress` callback that raises RolloutTimeout once `limit_s` [s] of wall time pass."""
+    end = time.monotonic() + limit_s
+
+    def check(fraction: float) -> None:
+        if time.monotonic() > end:
+            raise RolloutTimeout(limit_s, fraction)
+
+    return check
 
 
 def _status(exc) -> str:
@@ -69,8 +112,10 @@ def _status(exc) -> str:
                                             else "error")
 
 
-def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit) -> dict:
-    """Simulate one scenario dict and return its row (`SCHEMA` columns)."""
+def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit,
+                timeout_s: float = 600.0) -> dict:
+    """Simulate one scenario dict and return its row (`SCHEMA` columns); a rollout that runs
+    past `timeout_s` [s] of wall time stops at its next progress report (status "timeout")."""
     from ..sim.scenario import Scenario, run
 
     spec = Scenario(**{**scenario, "torque_limit": torque_limit})
@@ -81,7 +126,7 @@ def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit
                                          "control_rate", "substeps")})
     started = time.perf_counter()
     try:
-        _, values = run(spec)
+        _, values = run(spec, progress=_deadline(timeout_s))
     except (RrrPinError, np.linalg.LinAlgError) as exc:
         row.update(ok=False, status=_status(exc), error_type=type(exc).__name__,
                    reason=str(exc), failure_time_s=getattr(exc, "time", None))
@@ -92,7 +137,8 @@ def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit
 
 
 def run_chunk(rollouts: list[tuple]) -> list[dict]:
-    """Run (index, key, variant, scenario dict, torque_limit) tuples; return their rows."""
+    """Run (index, key, variant, scenario dict, torque_limit, timeout_s) tuples; return
+    their rows."""
     return [run_rollout(*item) for item in rollouts]
 
 
@@ -230,7 +276,8 @@ def run_distributed(client, chunks, in_flight: int):
 
 def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=None,
               scheduler: str | None = None, client=None, resume: bool = False,
-              progress: bool = True) -> SweepOutcome:
+              progress: bool = True, scheduler_timeout: float = SCHEDULER_TIMEOUT
+              ) -> SweepOutcome:
     """Run a sweep's missing rollouts and write DIR/results.parquet.
 
     Args:
@@ -242,10 +289,12 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
         client: an existing `distributed.Client` (wins over `scheduler` and `workers`).
         resume: skip the rollouts whose rows DIR already holds.
         progress: show a tqdm bar (rate, ETA) on stderr.
+        scheduler_timeout: deadline for connecting to `scheduler` [s].
 
     Raises:
         SweepConfigError: the configuration is invalid (message names the field).
         SweepError: DIR holds another sweep, or rows of this one without `resume`.
+        SchedulerTimeout: `scheduler` did not answer within `scheduler_timeout`.
 
     Local workers are started with the "spawn" method: a script that calls `run_sweep`
     must do so under ``if __name__ == "__main__":``.
@@ -259,14 +308,15 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     done = _prepare(config, out_dir, resume)
     todo = [r for r in config.plan if r.key not in done]
     chunk = config.option("chunk")
-    chunks = ([(r.index, r.key, r.variant, r.scenario, r.torque_limit)
+    timeout_s = config.option("rollout_timeout")
+    chunks = ([(r.index, r.key, r.variant, r.scenario, r.torque_limit, timeout_s)
                for r in todo[i:i + chunk]] for i in range(0, len(todo), chunk))
     journal = _Journal(out_dir / ROWS_DIR, config.option("flush_rows"),
                        config.option("flush_seconds"))
     owned = []  # cluster and client this call started, closed at the end
     try:
         if todo and client is None and (scheduler is not None or workers != 0):
-            owned = _start_client(scheduler, workers)
+            owned = _start_client(scheduler, workers, scheduler_timeout)
             client = owned[0]
         if client is None:
             results = _serial(chunks)
@@ -284,13 +334,14 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
                         len(done), failed, time.perf_counter() - started)
 
 
-def _start_client(scheduler: str | None, workers: int | None) -> list:
+def _start_client(scheduler: str | None, workers: int | None,
+                  timeout: float = SCHEDULER_TIMEOUT) -> list:
     """Return [client, cluster] of a LocalCluster started here (`workers` processes, default
     one a core), or [client] of the scheduler at `scheduler`."""
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        return [Client(scheduler)]
+        return [_connect(Client, scheduler, timeout)]
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, dashboard_address=None)
     try:
@@ -298,6 +349,32 @@ def _start_client(scheduler: str | None, workers: int | None) -> list:
     except BaseException:
         cluster.close()
         raise
+
+
+def _connect(client_class, address: str, timeout: float):
+    """`client_class(address)` or SchedulerTimeout after `timeout` [s]: Dask's own timeout
+    does not bound a scheduler that accepts the connection and never answers, so the
+    client is built in a daemon thread and abandoned if it does not finish in time."""
+    import threading
+
+    box: dict = {}
+
+    def build():
+        try:
+            box["client"] = client_class(address, timeout=timeout)
+        except BaseException as exc:  # handed to the caller below
+            box["error"] = exc
+
+    thread = threading.Thread(target=build, name="dask-connect", daemon=True)
+    thread.start()
+    thread.join(timeout)
+    if thread.is_alive():
+        raise SchedulerTimeout(address, timeout)
+    if "error" in box:
+        if isinstance(box["error"], (OSError, TimeoutError)):
+            raise SchedulerTimeout(address, timeout) from box["error"]
+        raise box["error"]
+    return box["client"]
 
 
 def _consume(results, journal: _Journal, total: int, done: int, progress: bool) -> None:
