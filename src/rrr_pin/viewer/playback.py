@@ -10,6 +10,9 @@ import numpy as np
 from ..errors import InvalidInput
 from ..npz import load_arrays, save_arrays
 
+MAX_ARRAY_BYTES = 256 * 2**20
+"""Largest array `Playback.load` reads [bytes]: 256 MiB, over 11 million (N, 3) samples."""
+
 
 @dataclass(frozen=True)
 class Playback:
@@ -70,12 +73,16 @@ class Playback:
     @classmethod
     def load(cls, path: str | Path) -> Playback:
         """Read a motion from an ``.npz`` file with arrays time, q_a, pose [, pose_desired]
-        (the layout `SimulationResult.save` writes; other arrays in the file are ignored).
+        (the layout `SimulationResult.save` writes). Only those arrays are read; each must
+        declare at most `MAX_ARRAY_BYTES`, checked before it is decompressed.
 
         Raises:
-            InvalidInput: the file is missing, damaged, lacks an array or holds bad values.
+            InvalidInput: the file is missing, damaged, lacks an array, declares one over
+                `MAX_ARRAY_BYTES` or holds bad values.
         """
-        arrays = load_arrays(path, ("time", "q_a", "pose"))
+        arrays = load_arrays(path, ("time", "q_a", "pose"),
+                             only=("time", "q_a", "pose", "pose_desired"),
+                             max_bytes=MAX_ARRAY_BYTES)
         return cls(arrays["time"], arrays["q_a"], arrays["pose"], arrays.get("pose_desired"))
 
     def save(self, path: str | Path) -> Path:
