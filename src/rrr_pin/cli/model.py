@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 
+from ..atomic import write_text
 from .common import add_out_option, add_profile_options, robot_from_args
 
 
@@ -58,8 +59,7 @@ def _write_model(args) -> int:
     if args.out in (None, "-"):
         sys.stdout.write(text)
     else:
-        with open(args.out, "w") as f:
-            f.write(text)
+        write_text(args.out, text)
         print(f"wrote {args.out}", file=sys.stderr)
     return 0
 

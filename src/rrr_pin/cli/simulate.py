@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from ..atomic import write_text
 from .common import Progress, add_out_option, add_profile_options, step
 
 
@@ -76,7 +77,7 @@ def _simulate(args) -> int:
         exc.args = (f"{exc}{_workspace_hint(args)}",)
         raise
     result.save(out / "result.npz")
-    (out / "metrics.json").write_text(json.dumps(metric, indent=2, allow_nan=False) + "\n")
+    write_text(out / "metrics.json", json.dumps(metric, indent=2, allow_nan=False) + "\n")
     for quantity, make in plots.FIGURES.items():
         plots.save(make({args.controller: result}, f"{scenario.label}: {quantity}"),
                    out / f"{quantity}.png")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 
 from .common import add_out_option
@@ -13,11 +14,13 @@ def _sweep(args) -> int:
     from ..sweep.report import write_report
     from ..sweep.run import run_sweep
 
-    config = SweepConfig.load(args.config or example_path(args.example))
+    limit = math.inf if args.yes else None
+    config = SweepConfig.load(args.config or example_path(args.example), max_rollouts=limit)
     if args.duration is not None:  # a quick look at a long design
         raw = config.raw
         config = SweepConfig.from_dict(
-            {**raw, "scenario": {**raw.get("scenario", {}), "duration": args.duration}})
+            {**raw, "scenario": {**raw.get("scenario", {}), "duration": args.duration}},
+            max_rollouts=limit)
     where = args.scheduler or ("this process" if args.workers == 0 else
                                f"a local Dask cluster of {args.workers or 'all'} workers")
     print(f"sweep {config.name!r}: {len(config.plan)} rollouts on {where} -> {args.out}",
@@ -56,6 +59,8 @@ def add_sweep(sub) -> None:
                         help="simulated time of every rollout [s] (default: the file's)")
     parser.add_argument("--resume", action="store_true",
                         help="complete an interrupted sweep in DIR without redoing its rows")
+    parser.add_argument("--yes", action="store_true",
+                        help="run a design larger than [sweep].max_rollouts (default 100000)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-report", action="store_true",
                         help="skip summary.csv, the plots and SWEEP.md")

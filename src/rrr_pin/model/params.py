@@ -21,10 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_text
 from ..errors import InvalidInput, InvalidType, as_scalar
 
 _NAME = re.compile(r"[A-Za-z0-9_.+%-]+")
 """Characters allowed in `RobotParams.name`."""
+MAX_INERTIA_ERROR = 100.0
+"""Largest relative mass and inertia error (x101): beyond it the model is no longer the robot."""
 _UNITS = {"length": "m", "circumradius": "m", "mass": "kg", "inertia_z": "kg m^2"}
 
 
@@ -172,8 +175,10 @@ class RobotParams:
         )
 
     def with_inertia_error(self, fraction: float, name: str | None = None) -> RobotParams:
-        """Return the same geometry with every mass and inertia multiplied by (1 + fraction)."""
-        k = 1.0 + as_scalar("inertia error fraction", fraction, above=-1.0)
+        """Return the same geometry with every mass and inertia multiplied by (1 + fraction),
+        fraction in (-1, `MAX_INERTIA_ERROR`]."""
+        k = 1.0 + as_scalar("inertia error fraction", fraction, above=-1.0,
+                            maximum=MAX_INERTIA_ERROR)
 
         def body(p):
             return replace(p, mass=p.mass * k, inertia_z=p.inertia_z * k)
@@ -218,14 +223,14 @@ class RobotParams:
         return cls(**kwargs)
 
     def save(self, path: str | Path) -> None:
-        """Write to `path`, as TOML (.toml) or JSON (.json)."""
+        """Write to `path` atomically, as TOML (.toml) or JSON (.json)."""
         path = Path(path)
         if path.suffix == ".toml":
             import tomli_w
 
-            path.write_text(tomli_w.dumps(self.to_dict()))
+            write_text(path, tomli_w.dumps(self.to_dict()))
         elif path.suffix == ".json":
-            path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+            write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
         else:
             raise InvalidInput("params file", path.name, "a name ending in .toml or .json")
 

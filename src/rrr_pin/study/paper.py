@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import write_text
 from ..control.nn_gain import SIGMOID_SLOPES
 from ..errors import RrrPinError, SingularConfiguration, as_scalar
 from ..sim.disturbance import DISTURBANCES
@@ -193,9 +194,9 @@ def reproduce(out_dir: str | Path, duration: float | None = None, seeds: int = D
                     for runs in rows.values() for m in runs if "error" in m)
     failed += [] if isinstance(readings, list) else ["line experiment"]
     data = {"cases": table, "hardware": hardware_table, "failed": failed}
-    (out / "metrics.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
-    (out / "REPORT.md").write_text(report(study, data, readings, figures, seeds, seconds,
-                                          PAPER_FIGURES, margins))
+    write_text(out / "metrics.json", json.dumps(data, indent=2, allow_nan=False) + "\n")
+    write_text(out / "REPORT.md", report(study, data, readings, figures, seeds, seconds,
+                                         PAPER_FIGURES, margins))
     log(f"wrote {out / 'REPORT.md'}, metrics.json and {len(figures)} figures in {seconds:.1f} s"
         + (f"; {len(failed)} run(s) failed" if failed else ""))
     return data
