@@ -211,3 +211,19 @@ def test_an_axis_tilted_and_tilted_back_is_normal():
 def test_non_finite_origin_or_limit_is_a_bad_number(joint, old, new):
     findings = check_urdf(_in_joint(CLEAN, joint, old, new))
     assert [(f.code, f.element) for f in findings] == [("bad-number", f"joint {joint!r}")]
+
+
+def test_a_cycle_detached_from_the_root_is_not_a_tree(tmp_path):
+    """a -> b -> a has no parentless link, so one root is found; the links the root does not
+    reach are reported (Pinocchio would build a model without them)."""
+    cycle = CLEAN.replace("</robot>", """  <link name="a"/>
+  <link name="b"/>
+  <joint name="a_to_b" type="fixed"><parent link="a"/><child link="b"/></joint>
+  <joint name="b_to_a" type="fixed"><parent link="b"/><child link="a"/></joint>
+</robot>""")
+    findings = check_urdf(cycle)
+    assert _codes(findings) == ["not-a-tree"]
+    assert "not reachable from the root" in str(findings[0]) and "['a', 'b']" in str(findings[0])
+    path = tmp_path / "cycle.urdf"
+    path.write_text(cycle)
+    assert main(["check-urdf", str(path)]) == 1

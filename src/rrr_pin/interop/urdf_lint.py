@@ -203,9 +203,28 @@ def check_urdf(path_or_text, plane_normal=PLANE_NORMAL) -> list[Finding]:
             "root", "document", f"links with no parent: {roots}; a URDF needs exactly one root"
         ))
     else:
+        _check_reachable(roots[0], links, children_of, findings)
         _check_axes(root, roots[0], links, joints, children_of, normal, findings)
     _check_closures(root, links, findings)
     return findings
+
+
+def _check_reachable(root_link, links, children_of, findings) -> None:
+    """Report links the root does not reach: a cycle of joints detached from the tree
+    (a -> b -> a) has no parentless link, so the root count alone does not see it."""
+    reached, stack = {root_link}, [root_link]
+    while stack:
+        for _, child in children_of.get(stack.pop(), ()):
+            if child not in reached:
+                reached.add(child)
+                stack.append(child)
+    unreached = [name for name in links if name not in reached]
+    if unreached:
+        findings.append(Finding(
+            "not-a-tree", "document", f"links not reachable from the root {root_link!r}: "
+            f"{unreached}; they form a cycle of joints detached from the tree (a URDF is one "
+            "tree rooted at one link)",
+        ))
 
 
 def _read_joints(root, links, findings):
