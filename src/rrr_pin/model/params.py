@@ -253,6 +253,9 @@ class RobotParams:
                                f"a readable file ({exc.strerror or exc})") from None
         except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise InvalidInput("params file", str(path), f"valid TOML or JSON ({exc})") from None
+        except RecursionError:  # the parsers recurse once a level: refuse, do not crash
+            raise InvalidInput("params file", str(path), "TOML or JSON nested at most a few "
+                               "hundred levels deep") from None
         return cls.from_dict(data)
 
 

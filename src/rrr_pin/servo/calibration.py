@@ -119,6 +119,9 @@ class Calibration:
                                f"a readable file ({exc.strerror or exc})") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise InvalidInput("calibration file", str(path), f"a TOML file ({exc})") from None
+        except RecursionError:  # tomllib recurses once a level: refuse, do not crash
+            raise InvalidInput("calibration file", str(path), "a TOML file nested at most a "
+                               "few hundred levels deep") from None
         names = {field.name for field in fields(ServoCalibration)}
         tables = data.get("servo")
         if not (isinstance(tables, list) and all(isinstance(t, dict) for t in tables)):

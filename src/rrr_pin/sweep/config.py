@@ -134,6 +134,9 @@ class SweepConfig:
                 raw = tomllib.load(f)
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise SweepConfigError(str(path), f"not valid TOML ({exc})") from None
+        except RecursionError:  # tomllib recurses once a level: refuse, do not crash
+            raise SweepConfigError(str(path), "nested too deeply: TOML nested at most a few "
+                                   "hundred levels deep") from None
         except OSError as exc:
             raise SweepConfigError(str(path), f"cannot read the sweep file "
                                    f"({exc.strerror or exc})") from None
