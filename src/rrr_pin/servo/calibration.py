@@ -98,7 +98,7 @@ class ServoCalibration:
 class Calibration:
     """The three servos' calibrations, limb 1 first."""
 
-    servos: tuple[ServoCalibration, ServoCalibration, ServoCalibration]
+    servos: tuple[ServoCalibration, ...]
     profile: str = "prototype"
 
     def __post_init__(self):
@@ -180,7 +180,7 @@ class Calibration:
         return np.radians(np.stack(
             [servo.joint_deg(pulses_us[..., i]) for i, servo in enumerate(self.servos)], -1))
 
-    def rates_us_per_s(self, speed_deg_s: float) -> tuple[int, int, int]:
+    def rates_us_per_s(self, speed_deg_s: float) -> tuple[int, ...]:
         """Return the board's rate limit per servo [us/s] for a joint speed [deg/s]."""
         speed_deg_s = as_scalar("speed_deg_s", speed_deg_s, above=0.0, maximum=2000.0,
                                 unit="deg/s")

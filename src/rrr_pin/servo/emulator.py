@@ -19,13 +19,14 @@ import os
 import select
 import threading
 import tty
+from typing import Any
 
 from .protocol import COMMANDS, FIRMWARE_NAME, LINE_MAX, PULSE_RANGE_US, frame, unframe
 
 VERSION = "2.0.0-emulator"
 ARG_MAX = 6
 """Most fields a line may have (letter, sequence number, up to 4 values), as in the firmware."""
-DEFAULTS = {"rates": [667, 667, 667], "watchdog_ms": 1000}
+DEFAULTS: dict[str, Any] = {"rates": [667, 667, 667], "watchdog_ms": 1000}
 
 
 class ServoEmulator:

@@ -67,8 +67,8 @@ ON_RESET = ("restore", "raise")
 class BoardState:
     """The board's answer to Q: targets and present outputs [us], attached channels, watchdog."""
 
-    targets_us: tuple[int, int, int]
-    outputs_us: tuple[int, int, int]
+    targets_us: tuple[int, ...]
+    outputs_us: tuple[int, ...]
     attached_mask: int
     watchdog_tripped: bool
 
@@ -106,17 +106,17 @@ class ServoLink:
             raise InvalidInput("on_reset", on_reset, f"one of {', '.join(ON_RESET)}")
         self.on_reset = on_reset
         self.resets = self.resyncs = 0
-        self.known_outputs_us: tuple[int, int, int] | None = None
+        self.known_outputs_us: tuple[int, ...] | None = None
         self._settings: dict[str, tuple] = {}  # letter -> values of the acknowledged R, W
         self._resync_needed = False
         self._restoring = False
         self.port, self.name, self.timeout = port, name, timeout
-        self.firmware = None
+        self.firmware: str | None = None
         self.last_ack: Reply | None = None
         self.notices: list[str] = []
         self.skipped = 0
         self._seq = 0
-        self._recent = deque(maxlen=32)  # sequence numbers already answered or given up
+        self._recent: deque[int] = deque(maxlen=32)  # sequence numbers already answered or given up
 
     @classmethod
     def open(cls, port_name: str, *, timeout: float = 0.5, boot_wait: float = BOOT_WAIT,
@@ -183,7 +183,7 @@ class ServoLink:
                                          f"protocol {version}, this host {PROTOCOL_MAJOR}.x: "
                                          f"flash firmware/rrr_servo", self.last_ack)
             self.firmware = reply.text
-            return self.firmware
+            return reply.text
         raise ServoTimeout("H", self.timeout * attempts, self.last_ack,
                            f" ({attempts} attempts): is the rrr_servo firmware on "
                            f"{self.name}, at {BAUD_RATE} baud?")
@@ -218,7 +218,7 @@ class ServoLink:
         values = self.command("Q").values
         return BoardState(values[0:3], values[3:6], values[6], bool(values[7]))
 
-    def stop(self) -> tuple[int, int, int]:
+    def stop(self) -> tuple[int, ...]:
         """Hold every servo at its present output; return those outputs [us]."""
         return self.command("S").values
 
@@ -415,7 +415,7 @@ def _integers(name: str, values) -> tuple[int, ...]:
     except TypeError:
         raise InvalidType(name, values, "a sequence of whole numbers") from None
     if not all(isinstance(v, numbers.Integral) or (isinstance(v, numbers.Real)
-                                                   and math.isfinite(v) and v == int(v))
+                                                   and math.isfinite(v) and float(v).is_integer())
                for v in values):
         raise InvalidInput(name, values, "whole numbers (the protocol has no fractions)")
     return tuple(int(v) for v in values)

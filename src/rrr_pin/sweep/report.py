@@ -13,6 +13,7 @@ draws are not levels and show up as scatter plots instead). For each group and m
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,10 @@ SUMMARY_METRICS = ("rms_joint_error_rad", "max_joint_error_after_settling_rad", 
                    "max_abs_torque_Nm")
 """Metrics in the summary table and report."""
 REPORT_FILE, SUMMARY_FILE = "SWEEP.md", "summary.csv"
+
+
+def _save_png(fig, file) -> None:
+    fig.savefig(file, format="png", dpi=110)
 
 
 def levels(table) -> list[str]:
@@ -138,8 +143,7 @@ def plot(table, out_dir: Path, metric: str = "rms_joint_error_rad") -> list[str]
         if note:
             fig.suptitle(note, fontsize=8)
         fig.tight_layout()
-        write_atomic(out_dir / name, lambda file, fig=fig: fig.savefig(file, format="png",
-                                                                  dpi=110))
+        write_atomic(out_dir / name, partial(_save_png, fig))
         plt.close(fig)
     return list(figures)
 

@@ -247,7 +247,7 @@ def _compact(out_dir: Path) -> pa.Table:
     """Write DIR/results.parquet: journal + old results, one row per key, by index."""
     table = read_rows(out_dir)
     keys = table.column("key").to_pylist()
-    first = {}
+    first: dict = {}
     for i, key in enumerate(keys):
         first.setdefault(key, i)
     table = table.take(sorted(first.values())).sort_by("index")
