@@ -32,7 +32,8 @@ import numpy as np
 
 from rrr_pin.sim.scenario import Scenario
 from rrr_pin.sweep.config import SweepConfig
-from rrr_pin.sweep.run import run_rollout, run_sweep
+from rrr_pin.sweep.rollout import run_rollout
+from rrr_pin.sweep.run import run_sweep
 
 MEMORY_GOAL_MIB = 1024.0
 
@@ -96,7 +97,7 @@ def physics_rate(seeds: int = 16) -> float:
     from rrr_pin.fast.loop import closed_loop
     from rrr_pin.sim.disturbance import DISTURBANCES
     from rrr_pin.sim.trajectory import circle, sample, time_grid
-    from rrr_pin.sweep.run import cached_robot
+    from rrr_pin.sweep.rollout import cached_robot
 
     elapsed, count = 0.0, 0
     for rollout in _scaling_config(seeds).plan:

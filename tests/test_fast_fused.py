@@ -14,7 +14,7 @@ from rrr_pin.control import ComputedTorque, NeuralGainTuning
 from rrr_pin.fast import loop as fast_loop
 from rrr_pin.sim import GaussianDisturbance, SimulationError, simulate, simulate_batch
 from rrr_pin.sim.trajectory import circle, sample
-from rrr_pin.sweep.run import run_rollout
+from rrr_pin.sweep.rollout import run_rollout
 
 
 def _rel(a, b):

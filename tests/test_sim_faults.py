@@ -31,7 +31,7 @@ def test_divergence_is_a_simulation_error_with_its_time(paper_robot, gains, dist
 
 
 def test_a_diverged_sweep_row_has_its_failure_time():
-    from rrr_pin.sweep.run import run_rollout
+    from rrr_pin.sweep.rollout import run_rollout
 
     scenario = Scenario(controller="ctc", gains={"kp": 1e308, "kv": 1e308}, duration=0.05)
     values = {k: getattr(scenario, k) for k in (

@@ -21,13 +21,12 @@ from rrr_pin.sim import trajectory
 from rrr_pin.sim.scenario import Scenario
 from rrr_pin.sweep.config import SweepConfig, SweepConfigError
 from rrr_pin.sweep.report import summarize, t_interval, wilson_interval, write_report
+from rrr_pin.sweep.rollout import TIMING_COLUMNS, run_rollout
 from rrr_pin.sweep.run import (
     ROWS_DIR,
-    TIMING_COLUMNS,
     SweepError,
     load_results,
     read_rows,
-    run_rollout,
     run_sweep,
 )
 
