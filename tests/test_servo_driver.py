@@ -374,7 +374,10 @@ def test_a_flood_without_line_end_is_refused_quickly_with_a_short_message():
         flood.start()
         with pytest.raises(ServoProtocolError) as caught:
             link.query()
-        assert len(str(caught.value)) < 400 and "no line end within 128 bytes" in str(
-            caught.value)
+        # the flood lands either while Q waits for its answer or just before Q is sent
+        # (the link reads between commands too): refused in one short line both ways
+        message = str(caught.value)
+        assert len(message) < 400
+        assert "no line end within 128 bytes" in message or "garbage between two" in message
         flood.join(timeout=5)
         link.close()

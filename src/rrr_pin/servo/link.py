@@ -21,17 +21,15 @@ Example (needs a board on the port, so it is not a doctest)::
 
 from __future__ import annotations
 
-import math
-import numbers
 import time
 from collections import deque
 from dataclasses import dataclass
 
-from ..errors import InvalidInput, InvalidType, as_scalar
+from ..errors import InvalidInput, as_scalar
+from .line_channel import BoardReset, LineChannel, is_banner, whole_numbers
 from .protocol import (
     BAUD_RATE,
     CHECK_LENGTH,
-    FIRMWARE_NAME,
     PROTOCOL_MAJOR,
     SEQ_MODULUS,
     ErrorReply,
@@ -45,20 +43,10 @@ from .protocol import (
     ServoTimeout,
     format_command,
     parse_line,
-    quote,
 )
-
-try:
-    import termios
-
-    _PORT_ERRORS: tuple[type[BaseException], ...] = (OSError, termios.error)
-except ImportError:  # not POSIX
-    _PORT_ERRORS = (OSError,)
 
 BOOT_WAIT = 2.0
 """Wait after opening a port [s]: opening resets a real UNO, whose bootloader needs ~1.6 s."""
-REPLY_MAX = 128
-"""Longest reply read before it counts as garbage [bytes] (the longest valid one has ~60)."""
 ON_RESET = ("restore", "raise")
 
 
@@ -78,7 +66,7 @@ class BoardState:
         return self.targets_us == self.outputs_us
 
 
-class ServoLink:
+class ServoLink(LineChannel):
     """A handshaken connection to the rrr_servo firmware.
 
     Args:
@@ -175,7 +163,7 @@ class ServoLink:
             self._drain()
             try:
                 reply = self._exchange("H", ())
-            except (ServoTimeout, ServoProtocolError, _BoardReset):
+            except (ServoTimeout, ServoProtocolError, BoardReset):
                 continue  # still booting, or noise from the reset: flush and ask again
             version = reply.text.split()[1]
             if version.split(".")[0] != str(PROTOCOL_MAJOR):
@@ -190,7 +178,7 @@ class ServoLink:
 
     def send_pulses(self, pulses_us) -> Reply:
         """Set the three targets [us]; return the ack (targets echoed, then present outputs)."""
-        pulses = _integers("pulses_us", pulses_us)
+        pulses = whole_numbers("pulses_us", pulses_us)
 
         def wrong_echo(reply):
             if reply.values[:3] != pulses:
@@ -201,12 +189,12 @@ class ServoLink:
 
     def set_rate(self, rates_us_per_s) -> Reply:
         """Set the rate limits [us/s] of the three outputs (re-applied after a reset)."""
-        return self._setting("R", _integers("rates_us_per_s", rates_us_per_s))
+        return self._setting("R", whole_numbers("rates_us_per_s", rates_us_per_s))
 
     def set_watchdog(self, milliseconds: int) -> Reply:
         """Hold the servos if no valid command comes for `milliseconds` [ms] (0: never);
         re-applied after a reset."""
-        return self._setting("W", _integers("milliseconds", [milliseconds]))
+        return self._setting("W", whole_numbers("milliseconds", [milliseconds]))
 
     def _setting(self, letter: str, values: tuple) -> Reply:
         reply = self.command(letter, values)
@@ -258,7 +246,7 @@ class ServoLink:
             self.handshake(attempts=3)
         try:
             return self._exchange(letter, values, check)
-        except _BoardReset as reset:
+        except BoardReset as reset:
             self.resets += 1
             if self.on_reset == "raise" or self._restoring:
                 self._resync_needed = True
@@ -302,8 +290,8 @@ class ServoLink:
                 received = received[:-CHECK_LENGTH]  # its check field was right
                 if isinstance(message, Notice):
                     self.notices.append(message.text)
-                    if self.firmware is not None and _is_banner(message.text):
-                        raise _BoardReset(message.text)
+                    if self.firmware is not None and is_banner(message.text):
+                        raise BoardReset(message.text)
                     continue
                 if message.seq != seq:
                     if message.seq in self._recent:
@@ -343,8 +331,8 @@ class ServoLink:
                                          "commands", self.last_ack) from None
             if isinstance(message, Notice):
                 self.notices.append(message.text)
-                if _is_banner(message.text):
-                    raise _BoardReset(message.text)
+                if is_banner(message.text):
+                    raise BoardReset(message.text)
             elif message.seq in self._recent:
                 self.skipped += 1
             else:
@@ -355,67 +343,3 @@ class ServoLink:
         outputs = {"T": slice(3, 6), "Q": slice(3, 6), "S": slice(0, 3)}.get(reply.command)
         if outputs is not None:
             self.known_outputs_us = tuple(reply.values[outputs])
-
-    def _drain(self, quiet: float = 0.05, limit: float = 1.0) -> None:
-        """Discard input until the line has been quiet for `quiet` [s] (at most `limit` [s]).
-
-        A plain flush could cut a line in transit (the boot banner, a late reply) and leave
-        its tail to be read as garbage.
-        """
-        self._io(self.port.reset_input_buffer)
-        self._io(setattr, self.port, "timeout", quiet)
-        end = time.monotonic() + limit
-        while self._io(self.port.read, 4096) and time.monotonic() < end:
-            pass
-
-    def _read_line(self, sent: str, deadline: float) -> str:
-        data = b""
-        while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise ServoTimeout(sent, self.timeout, self.last_ack,
-                                   f" (partial line {quote(data)})" if data else "")
-            self._io(setattr, self.port, "timeout", remaining)  # pyserial reconfigures here
-            data += self._io(self.port.readline, REPLY_MAX + 1 - len(data))
-            if len(data) > REPLY_MAX and not data.endswith(b"\n"):
-                raise ServoProtocolError(data, f"no line end within {REPLY_MAX} bytes of "
-                                         f"the answer to {sent!r}", self.last_ack)
-            if data.endswith(b"\n"):
-                try:
-                    return data.decode("ascii").rstrip("\r\n")
-                except UnicodeDecodeError:
-                    raise ServoProtocolError(data, f"answer to {sent!r} is not ASCII",
-                                             self.last_ack) from None
-
-    def _io(self, function, *args):
-        try:
-            return function(*args)
-        except _PORT_ERRORS as exc:  # pyserial's SerialException is an OSError
-            raise ServoDisconnected(self.name, f"lost ({type(exc).__name__}: {exc})",
-                                    self.last_ack) from None
-
-
-class _BoardReset(Exception):
-    """Internal: a boot banner arrived after the handshake."""
-
-    def __init__(self, banner: str):
-        self.banner = banner
-
-
-def _is_banner(text: str) -> bool:
-    """True for the firmware's boot banner, "rrr_servo <version> ready"."""
-    fields = text.split()
-    return len(fields) == 3 and fields[0] == FIRMWARE_NAME and fields[2] == "ready"
-
-
-def _integers(name: str, values) -> tuple[int, ...]:
-    """Return `values` as ints; refuse fractions rather than truncate them."""
-    try:
-        values = tuple(values)
-    except TypeError:
-        raise InvalidType(name, values, "a sequence of whole numbers") from None
-    if not all(isinstance(v, numbers.Integral) or (isinstance(v, numbers.Real)
-                                                   and math.isfinite(v) and float(v).is_integer())
-               for v in values):
-        raise InvalidInput(name, values, "whole numbers (the protocol has no fractions)")
-    return tuple(int(v) for v in values)
