@@ -32,8 +32,20 @@ def test_workspace_writes_the_maps_with_the_annuli_area(tmp_path, paper_robot):
         assert (out / name).stat().st_size > 0
     with np.load(out / "maps.npz") as maps:
         assert str(maps["mode"]) == "+++" and float(maps["phi"]) == 0.0
-    reference = constant_orientation_workspace(paper_robot, 0.0, resolution=80).area
-    assert 0.16 < reference < 0.18  # [m^2], the intersection of the three annuli
+        area = float(maps["area"])
+    # independent: Monte Carlo of the three annuli |P - (A_i - r_i)| in [|l1 - l2|, l1 + l2]
+    # (at phi = 0 the vertex offset r_i is the platform-frame vertex)
+    params = paper_robot.params
+    l1, l2 = params.active.length, params.distal.length
+    centres = params.base_joints - kinematics.platform_vertices(params, [0.0, 0.0, 0.0])
+    rng = np.random.default_rng(5)
+    lo, hi = centres.min(axis=0) - (l1 + l2), centres.max(axis=0) + (l1 + l2)
+    points = rng.uniform(lo, hi, (400_000, 2))
+    distance = np.linalg.norm(points[:, None, :] - centres[None], axis=2)
+    inside = np.all((distance >= abs(l1 - l2)) & (distance <= l1 + l2), axis=1)
+    monte_carlo = inside.mean() * np.prod(hi - lo)
+    assert area == pytest.approx(monte_carlo, rel=0.02)  # [m^2]; grid of 80 per side
+    assert constant_orientation_workspace(paper_robot, 0.0, resolution=80).area == area
 
 
 def test_bad_mode_is_a_one_line_error(capsys):

@@ -188,18 +188,23 @@ def test_screenshot_shows_the_robot(page, viewer, paper_robot):
     assert changed.mean() > 0.01, f"paper_robot covers only {changed.mean():.2%} of the screenshot"
 
 
-def test_camera_is_placed_through_the_rotated_object_node(page, viewer, paper_robot):
-    open_live(page, viewer, paper_robot)
-    eye_in_world = np.array([0.6, -0.2, 0.7])
-    viewer.set_camera(eye_in_world)
-    page.wait_for_timeout(100)
-    eye_in_page = page.evaluate("""() => {
+def camera_eye_in_page(page):
+    """The camera's eye in the page's scene frame, read from three.js."""
+    return page.evaluate("""() => {
         const camera = viewer.scene_tree.find(["Cameras", "default", "rotated",
                                                "<object>"]).object;
         viewer.scene.updateMatrixWorld(true);
         const eye = camera.getWorldPosition(new camera.position.constructor());
         return viewer.scene.worldToLocal(eye).toArray();
     }""")
+
+
+def test_camera_is_placed_through_the_rotated_object_node(page, viewer, paper_robot):
+    open_live(page, viewer, paper_robot)
+    eye_in_world = np.array([0.6, -0.2, 0.7])
+    viewer.set_camera(eye_in_world)
+    page.wait_for_timeout(100)
+    eye_in_page = camera_eye_in_page(page)
     expected = (viewer.scene_in_meshcat @ np.append(eye_in_world, 1.0))[:3]
     np.testing.assert_allclose(eye_in_page, expected, atol=1e-6)
 
@@ -310,13 +315,7 @@ def test_top_camera_looks_down_on_the_mechanism(page, paper_robot):
 
     with Viewer(paper_robot, camera="top") as viewer:
         open_live(page, viewer, paper_robot)
-        eye_in_page = page.evaluate("""() => {
-            const camera = viewer.scene_tree.find(["Cameras", "default", "rotated",
-                                                   "<object>"]).object;
-            viewer.scene.updateMatrixWorld(true);
-            const eye = camera.getWorldPosition(new camera.position.constructor());
-            return viewer.scene.worldToLocal(eye).toArray();
-        }""")
+        eye_in_page = camera_eye_in_page(page)
     eye = np.array(eye_in_page)
     assert np.hypot(eye[0], eye[1]) < 1e-2 * eye[2]  # straight above the base centroid
     expected = (viewer.scene_in_meshcat @ np.append(camera_eye(paper_robot.params), 1.0))[:3]

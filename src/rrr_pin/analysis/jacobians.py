@@ -72,8 +72,3 @@ def relative_parallel_determinant(params: RobotParams, jac: PoseJacobians) -> np
     scaled = jac.a.copy()
     scaled[..., 2] /= params.platform.circumradius
     return np.linalg.det(scaled) / np.prod(np.linalg.norm(scaled, axis=-1), axis=-1)
-
-
-def relative_serial_determinant(params: RobotParams, jac: PoseJacobians) -> np.ndarray:
-    """Return det B / l1^3 = prod_i sin beta_i (...,); zero on the Type I locus."""
-    return np.prod(jac.b / params.active.length, axis=-1)

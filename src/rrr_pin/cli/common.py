@@ -111,8 +111,3 @@ def step(label: str, work, stream=None):
     result = work()
     print(f" done in {time.monotonic() - start:.1f} s", file=stream, flush=True)
     return result
-
-
-def progress_printer(label: str = "progress") -> Progress:
-    """Return the `Progress` display of one long piece of work named `label`."""
-    return Progress(label)

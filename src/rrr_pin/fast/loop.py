@@ -41,19 +41,14 @@ CHUNK_SUBSTEPS = 20_000
 progress is reported and Ctrl-C is honoured well within half a second."""
 
 
-def loop_ready(robot, fast) -> bool:
-    """True when `fast` (the `FastTerms` of `robot`, or None) can serve the compiled loop
-    (a fast path exists only when its closed-form tree equals Pinocchio's)."""
-    return fast is not None
-
-
 def closed_loop(plant_fast, model_fast, law, law_vector, ref, state, disturbance, dt,
                 substeps, torque_limit=None, progress=None, chunk_steps=None):
     """Run the zero-order-hold closed loop compiled; return (status, k, logs, model_pose).
 
     Args:
         plant_fast, model_fast: the `FastTerms` of the plant's and of the controller
-            model's `Robot` (both `loop_ready`).
+            model's `Robot` (a fast path exists only when its closed-form tree equals
+            Pinocchio's).
         law, law_vector: the `layout` code and the law vector (a fresh copy: for LAW_NN the
             kernel leaves the gains after the last update in it).
         ref: the `trajectory.Reference` at the N control instants.

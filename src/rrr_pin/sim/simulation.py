@@ -29,7 +29,7 @@ from ..errors import (
     as_vector,
 )
 from ..fast.kernels import DIVERGED, OK
-from ..fast.loop import closed_loop, loop_ready
+from ..fast.loop import closed_loop
 from ..model.robot import fast_terms_of
 from .actuators import check_saturation
 from .python_loop import python_loop
@@ -79,7 +79,7 @@ def compiled_loop_unavailable(plant, controller, zero_order_hold=True, saturatio
                   else "it is not one of rrr_pin.control's laws")
         return f"{cls.__name__} has no compiled law: {detail}, so its own code must run"
     for role, robot in (("plant", plant), ("controller's model", controller.model)):
-        if not loop_ready(robot, fast_terms_of(robot)):
+        if fast_terms_of(robot) is None:
             return (f"the {role} is not a plain Robot with a compiled fast path (a subclass "
                     "with its own dynamics, or numba missing)")
     return None
