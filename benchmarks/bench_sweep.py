@@ -6,9 +6,12 @@ prints a Markdown table (benchmark, value, unit, goal). `rows(quick)` returns th
 as dicts with the fields of `rrr_pin.cli.bench.Row` (name, value, unit, goal), so that
 `rrr-pin bench` can append them: ``[Row(**r) for r in bench_sweep.rows()]``.
 
-- Scaling: the same sweep (3 controllers x seeds, 0.5 s rollouts) on a LocalCluster of 1
-  and of 2 single-threaded worker processes started beforehand (startup not timed), runs
-  alternating, best of 3; efficiency = rate(2) / (2 rate(1)). On a machine whose cores are
+- Scaling: the same sweep (3 controllers x seeds, 0.5 s rollouts, [sweep].chunk "auto") on
+  a LocalCluster of 1 and of 2 single-threaded worker processes started beforehand (startup
+  not timed), runs alternating, best of 3; efficiency = rate(2) / (2 rate(1)).
+- Physics bound: the same rollouts' compiled closed loops alone, called one by one with
+  everything else prepared untimed, best of 3; the 1-worker sweep's rate over it is the
+  share of the physics' rate a worker delivers. On a machine whose cores are
   busy with other work, efficiency measures the machine as much as the code (the row
   gives the load average).
 - Memory: a fresh client process runs a 10,000-rollout sweep (3 control steps each, so the
@@ -53,11 +56,11 @@ print(outcome.total, outcome.ran, outcome.elapsed_s, peak_kib)
 
 def _scaling_config(seeds: int) -> SweepConfig:
     return SweepConfig.from_dict({
-        "sweep": {"controllers": ["ctc", "smc", "nn"], "seeds": seeds, "chunk": 2},
+        "sweep": {"controllers": ["ctc", "smc", "nn"], "seeds": seeds},
         "scenario": {"duration": 0.5, "disturbance": "gaussian", "model_error": 0.2}})
 
 
-def scaling(seeds: int = 16, repeats: int = 3) -> dict[int, float]:
+def scaling(seeds: int = 100, repeats: int = 3) -> dict[int, float]:
     """Return {workers: best rollouts per second [1/s]} for 1 and 2 workers.
 
     Both clusters are started first and the runs alternate (1, 2, 1, 2, ...), so that load
@@ -89,7 +92,7 @@ def scaling(seeds: int = 16, repeats: int = 3) -> dict[int, float]:
     return rates
 
 
-def physics_rate(seeds: int = 16) -> float:
+def physics_rate(seeds: int = 100) -> float:
     """Return rollouts per second [1/s] of the compiled closed loop alone for the rollouts of
     `scaling` (robots, reference and disturbance prepared untimed): the rate physics allows
     one worker."""
@@ -135,13 +138,13 @@ def rows(quick: bool = False, *, seeds: int | None = None, repeats: int = 3,
          rollouts: int | None = None) -> list[dict]:
     """Return the benchmark table rows (`quick`: smaller sweeps, same measurements;
     `seeds`, `repeats`, `rollouts` override the sizes, for tests)."""
-    rates = scaling(seeds or (6 if quick else 16), repeats)
-    physics = max(physics_rate(seeds or (6 if quick else 16)) for _ in range(repeats))
+    rates = scaling(seeds or (40 if quick else 100), repeats)
+    physics = max(physics_rate(seeds or (40 if quick else 100)) for _ in range(repeats))
     memory = client_memory(rollouts or (1_000 if quick else 10_000))
     efficiency = rates[2] / (2 * rates[1])
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     return [
-        {"name": f"sweep, 1 worker (0.5 s rollouts, chunk 2, best of {repeats})",
+        {"name": f"sweep, 1 worker (0.5 s rollouts, chunk auto, best of {repeats})",
          "value": round(rates[1], 3), "unit": "rollouts/s", "goal": ""},
         {"name": "same rollouts, compiled closed loop alone (one process)",
          "value": round(physics, 3), "unit": "rollouts/s", "goal": ""},

@@ -650,6 +650,34 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
     return OK, min(stop, n)
 
 
+@njit(cache=True)
+def closed_loop_batch_kernel(work_p, dyn_p, work_m, dyn_m, states, ref_q, ref_dq, ref_ddq,
+                             disturbances, law, law_vectors, settings, out_q, out_dq, out_tau,
+                             out_pose, out_gains, outcome, model_poses):
+    """`closed_loop_kernel` over all N steps of each of R rollouts that share the plant, the
+    model, the law and the reference, each started from fresh copies of work_p and work_m.
+
+    states (R, 12): q, dq, plant pose, model pose of each rollout; disturbances (R, N, 3);
+    law_vectors (R, L) (each left as `closed_loop_kernel` leaves its gains); outputs
+    (R, N, 3) and out_gains (R, N, 6); outcome (R, 2) gets (status, k) and model_poses
+    (R, 3) the model's last pose. The caller bounds R N substeps (Ctrl-C waits for the call).
+    """
+    n = ref_q.shape[0]
+    for r in range(states.shape[0]):
+        wp, wm = work_p.copy(), work_m.copy()
+        wp[W_Q], wp[W_Q + 1], wp[W_Q + 2] = states[r, 6], states[r, 7], states[r, 8]
+        wm[W_Q], wm[W_Q + 1], wm[W_Q + 2] = states[r, 9], states[r, 10], states[r, 11]
+        carried = states[r, :6].copy()
+        status, k = closed_loop_kernel(
+            wp, dyn_p.copy(), wm, dyn_m.copy(), carried, ref_q, ref_dq, ref_ddq,
+            disturbances[r], law, law_vectors[r], settings, 0, n, out_q[r], out_dq[r],
+            out_tau[r], out_pose[r], out_gains[r],
+        )  # fmt: skip
+        outcome[r, 0], outcome[r, 1] = status, k
+        model_poses[r, 0], model_poses[r, 1], model_poses[r, 2] = \
+            wm[W_Q], wm[W_Q + 1], wm[W_Q + 2]
+
+
 
 # the fused calls of `terms.FastTerms`: one kernel per public call -------------------------
 _MAT = "float64[:, ::1]"

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InvalidInput
-from .kernels import BAD_INPUT, OK, W_DYN, W_Q, closed_loop_kernel
+from .kernels import BAD_INPUT, OK, W_DYN, W_Q, closed_loop_batch_kernel, closed_loop_kernel
 
 CHUNK_SUBSTEPS = 20_000
 """RK4 steps per kernel call (~20-50 ms): the loop returns to Python this often, so that
@@ -74,14 +74,12 @@ def closed_loop(plant_fast, model_fast, law, law_vector, ref, state, disturbance
         # the kernel reads one row per control instant with no bounds check
         raise InvalidInput("disturbance", disturbance, f"finite torques of shape ({n}, 3) [N m]")
     state = np.ascontiguousarray(state, dtype=float)
-    work_p, work_m = plant_fast.work.copy(), model_fast.work.copy()
+    work_p, dyn_p, work_m, dyn_m, refs, settings = _shared(plant_fast, model_fast, ref, dt,
+                                                          substeps, torque_limit)
     work_p[W_Q:W_Q + 3], work_m[W_Q:W_Q + 3] = state[6:9], state[9:12]
-    dyn_p, dyn_m = work_p[W_DYN:W_DYN + 10].copy(), work_m[W_DYN:W_DYN + 10].copy()
-    settings = np.array([dt, substeps, np.inf if torque_limit is None else torque_limit])
     out = [np.zeros((n, 3)) for _ in range(4)]
     gain_log = np.zeros((n, 6))
-    arrays = [np.ascontiguousarray(a, dtype=float) for a in (ref.q, ref.dq, ref.ddq,
-                                                             disturbance)]
+    arrays = [*refs, np.ascontiguousarray(disturbance)]
     carried = state[:6].copy()
     chunk = chunk_steps or max(1, CHUNK_SUBSTEPS // substeps)
     status, k = OK, 0
@@ -97,3 +95,60 @@ def closed_loop(plant_fast, model_fast, law, law_vector, ref, state, disturbance
             progress(k / (n - 1))
     logs = (*out, gain_log[:, :3].copy(), gain_log[:, 3:].copy())
     return status, k, logs, work_m[W_Q:W_Q + 3].copy()
+
+
+def _shared(plant_fast, model_fast, ref, dt, substeps, torque_limit):
+    """Fresh work arrays and inertia vectors of plant and model, the reference (q, dq, ddq)
+    as contiguous arrays, and the kernel's settings."""
+    work_p, work_m = plant_fast.work.copy(), model_fast.work.copy()
+    dyn_p, dyn_m = work_p[W_DYN:W_DYN + 10].copy(), work_m[W_DYN:W_DYN + 10].copy()
+    refs = [np.ascontiguousarray(a, dtype=float) for a in (ref.q, ref.dq, ref.ddq)]
+    settings = np.array([dt, substeps, np.inf if torque_limit is None else torque_limit])
+    return work_p, dyn_p, work_m, dyn_m, refs, settings
+
+
+def closed_loop_batch(plant_fast, model_fast, law, law_vectors, ref, states, disturbances, dt,
+                      substeps, torque_limit=None, progress=None):
+    """Run R rollouts of `closed_loop` that share plant, model, law and reference; return
+    (statuses (R,), steps (R,), logs, model_poses (R, 3)), logs as `closed_loop`'s with a
+    leading rollout axis, each rollout's numbers those of `closed_loop` bit for bit.
+
+    law_vectors (R, L) (fresh copies, as for `closed_loop`), states (R, 12), disturbances
+    (R, N, 3) [N m]. One kernel call runs as many rollouts as fit in `CHUNK_SUBSTEPS` RK4
+    steps (Ctrl-C and `progress`(fraction) between calls); a rollout longer than that runs
+    alone through `closed_loop`, chunked.
+    """
+    n, count = len(ref.time), len(states)
+    disturbances = np.ascontiguousarray(disturbances, dtype=float)
+    if disturbances.shape != (count, n, 3) or not np.all(np.isfinite(disturbances)):
+        raise InvalidInput("disturbances", disturbances,
+                           f"finite torques of shape ({count}, {n}, 3) [N m]")
+    states = np.ascontiguousarray(states, dtype=float)
+    law_vectors = np.ascontiguousarray(law_vectors, dtype=float)
+    out = [np.zeros((count, n, 3)) for _ in range(4)]
+    gain_log = np.zeros((count, n, 6))
+    outcome = np.zeros((count, 2), dtype=np.int64)
+    model_poses = np.zeros((count, 3))
+    per_call = CHUNK_SUBSTEPS // max(1, n * substeps)
+    work_p, dyn_p, work_m, dyn_m, refs, settings = _shared(plant_fast, model_fast, ref, dt,
+                                                          substeps, torque_limit)
+    for start in range(0, count, max(1, per_call)):
+        part = slice(start, start + max(1, per_call))
+        if per_call == 0:  # one long rollout: chunked
+            status, k, logs, pose = closed_loop(
+                plant_fast, model_fast, law, law_vectors[start], ref, states[start],
+                disturbances[start], dt, substeps, torque_limit)
+            for target, log in zip((*out, gain_log), (*logs[:4], np.hstack(logs[4:])),
+                                   strict=True):
+                target[start] = log
+            outcome[start], model_poses[start] = (status, k), pose
+        else:
+            closed_loop_batch_kernel(
+                work_p, dyn_p, work_m, dyn_m, states[part], *refs, disturbances[part], law,
+                law_vectors[part], settings, *(a[part] for a in out), gain_log[part],
+                outcome[part], model_poses[part],
+            )  # fmt: skip
+        if progress is not None:
+            progress(min(count, start + max(1, per_call)) / count)
+    logs = (*out, gain_log[..., :3].copy(), gain_log[..., 3:].copy())
+    return outcome[:, 0].copy(), outcome[:, 1].copy(), logs, model_poses

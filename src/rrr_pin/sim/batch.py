@@ -1,25 +1,46 @@
-"""`simulate_batch`: many rollouts of one controller and trajectory, stacked.
+"""Many rollouts of one controller and trajectory in few compiled calls.
 
-The rollouts are the grid seeds x model errors x initial errors, in that nesting order
-(seed slowest). Each is exactly `simulate(plant_e, controller, trajectory, seed=s,
-initial_error=i, time_steps=False, ...)` with plant_e the plant's `RobotParams` with masses
-and inertias x (1 + e) (`RobotParams.with_inertia_error`, the `Scenario` convention), so a
-batch gives the numbers of a loop of `simulate`; the batch builds each perturbed plant once
-and keeps only the arrays asked for (1000 rollouts of the 6.3 s circle hold 150 MB per
-kept (N, 3) array).
+`simulate_many` runs (seed, initial error) points on one plant: each is exactly
+`simulate(plant, controller, trajectory, seed=s, initial_error=i, time_steps=False, ...)`,
+bit for bit, but when the compiled loop serves, the rollouts share one reference and run
+in one kernel call per `fast.loop.CHUNK_SUBSTEPS` RK4 steps (`fast.loop.closed_loop_batch`)
+instead of one call (and one Python set-up) each. Otherwise it loops `simulate`.
+
+`simulate_batch` is the grid seeds x model errors x initial errors, in that nesting order
+(seed slowest), with plant_e the plant's `RobotParams` with masses and inertias x (1 + e)
+(`RobotParams.with_inertia_error`, the `Scenario` convention), stacked: it builds each
+perturbed plant once and keeps only the arrays asked for (1000 rollouts of the 6.3 s
+circle hold 150 MB per kept (N, 3) array).
 """
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from itertools import product
 
 import numpy as np
 
+from ..control.base import NotAController, check_controller
 from ..errors import InvalidInput, RrrPinError, as_scalar
-from ..model.robot import Robot
+from ..fast.kernels import OK
+from ..fast.loop import closed_loop_batch
+from ..model.robot import Robot, fast_terms_of
 from .metrics import metrics
-from .simulation import simulate
+from .result import SimulationResult
+from .simulation import (
+    CompiledLoopUnavailable,
+    compiled_error,
+    compiled_loop_unavailable,
+    prepare_run,
+    result_of,
+    run_info,
+    simulate,
+)
+
+CALLER_ERRORS = (InvalidInput, CompiledLoopUnavailable, NotAController)
+"""Errors of the first rollout that are the caller's mistake (a bad option), raised rather
+than recorded as an outcome."""
 
 KEEPABLE = ("q_a", "dq_a", "tau", "pose")
 """The per-step arrays of `SimulationResult` a batch can keep, each (R, N, 3)."""
@@ -67,6 +88,111 @@ def _grid(name, values, **limits):
     return [as_scalar(f"{name}[{i}]", v, **limits) for i, v in enumerate(values)]
 
 
+def simulate_many(plant: Robot, controller, trajectory, points, *, progress=None,
+                  **simulate_options) -> list:
+    """Run the (seed, initial_error) `points` on `plant`; return, per point, its
+    `SimulationResult` or the error that ended it (an `RrrPinError` or LinAlgError).
+
+    Args:
+        plant, controller, trajectory: as for `simulate` (the controller is reset before
+            each rollout and left as after the last one).
+        points: (seed, initial_error [rad], scalar or (3,)) pairs.
+        progress: None or callable(fraction), after each kernel call (or rollout).
+        **simulate_options: the other keywords of `simulate` but seed, initial_error,
+            time_steps and progress (step_time is all NaN, as with time_steps=False).
+
+    Raises:
+        InvalidInput, CompiledLoopUnavailable, NotAController: raised by the first point
+            (a bad option, not an outcome).
+    """
+    check_controller(controller)
+    unknown = set(simulate_options) - _OPTIONS
+    if unknown:
+        raise InvalidInput("simulate_options", sorted(unknown),
+                           f"keywords of simulate among {', '.join(sorted(_OPTIONS))}")
+    points = list(points)
+    compiled = simulate_options.get("compiled")
+    reason = "compiled=False" if compiled is False else compiled_loop_unavailable(
+        plant, controller, simulate_options.get("zero_order_hold", True),
+        simulate_options.get("saturation", "stop"), simulate_options.get("sensors"))
+    if reason is not None or not points:
+        return [_outcome(i, lambda s=s, e=e: simulate(
+            plant, controller, trajectory, seed=s, initial_error=e, time_steps=False,
+            **simulate_options), progress, (i + 1) / len(points))
+            for i, (s, e) in enumerate(points)]
+    return _compiled_many(plant, controller, trajectory, points, progress, simulate_options)
+
+
+def _outcome(index, run, progress=None, fraction=1.0):
+    """run()'s result, or its error (a `CALLER_ERRORS` one of the first point is raised)."""
+    try:
+        return run()
+    except (RrrPinError, np.linalg.LinAlgError) as exc:
+        if index == 0 and isinstance(exc, CALLER_ERRORS):
+            raise
+        return exc
+    finally:
+        if progress is not None:
+            progress(fraction)
+
+
+_OPTIONS = set(inspect.signature(simulate).parameters) - {
+    "plant", "controller", "trajectory", "seed", "initial_error", "time_steps", "progress"}
+_PREPARE_KEYS = ("duration", "control_rate", "substeps", "disturbance", "torque_limit")
+_DEFAULTS = {"duration": None, "control_rate": 1000.0, "substeps": 1, "disturbance": None,
+             "torque_limit": None}
+
+
+def _compiled_many(plant, controller, trajectory, points, progress, options) -> list:
+    """`simulate_many` on the compiled loop: prepare every point as `simulate` does, run
+    them in `closed_loop_batch`, and build each result (a rollout that stopped on a status
+    the Python loop reports is re-run there, as `simulate` does, for its error)."""
+    settings = {k: options.get(k, _DEFAULTS[k]) for k in _PREPARE_KEYS}
+    outcomes: list = [None] * len(points)
+    runs, law_vectors, states = {}, [], []
+    for i, (seed, error) in enumerate(points):
+        run = _outcome(i, lambda s=seed, e=error: prepare_run(
+            plant, trajectory, seed=s, initial_error=e, **settings))
+        if isinstance(run, BaseException):
+            outcomes[i] = run
+            continue
+        run.seed = int(seed)
+        controller.reset(run.pose0)
+        runs[i] = run
+        law_vectors.append(controller.law_vector_for(run.dt_control))
+        states.append(np.concatenate([run.q0, run.dq0, run.pose0, controller.pose]))
+    if not runs:
+        return outcomes
+    first = next(iter(runs.values()))
+    vectors = np.array(law_vectors)
+    statuses, steps, logs, model_poses = closed_loop_batch(
+        fast_terms_of(plant), fast_terms_of(controller.model), controller.compiled_law,
+        vectors, first.ref, np.array(states),
+        np.array([run.disturbance for run in runs.values()]),
+        first.dt_control / first.substeps, first.substeps, first.torque_limit, progress)
+    nan_steps = np.full(len(first.ref.time), np.nan)
+    for j, (i, run) in enumerate(runs.items()):
+        error = None if statuses[j] == OK else compiled_error(statuses[j], steps[j], run,
+                                                              logs[2][j][steps[j]])
+        if error is not None:
+            outcomes[i] = error
+        elif statuses[j] != OK:
+            seed, error = points[i]
+            outcomes[i] = _outcome(i, lambda s=seed, e=error: simulate(
+                plant, controller, trajectory, seed=s, initial_error=e, time_steps=False,
+                **{**options, "compiled": False}))
+        else:
+            outcomes[i] = result_of(run, {
+                "q_a": logs[0][j], "dq_a": logs[1][j], "tau": logs[2][j], "pose": logs[3][j],
+                "gains": {"kp": logs[4][j], "kv": logs[5][j]}, "step_time": nan_steps.copy(),
+            }, run_info(plant, controller, trajectory, settings["disturbance"], run.seed,
+                        settings["control_rate"], run.substeps, True, True, run,
+                        run.torque_limit, "stop", options.get("sensors"), {}))
+    if statuses[-1] == OK or error is not None:  # else the Python re-run left it
+        controller.adopt_compiled_state(vectors[-1], model_poses[-1])
+    return outcomes
+
+
 def simulate_batch(plant: Robot, controller, trajectory, *, seeds=(0,), model_errors=(0.0,),
                    initial_errors=(0.0,), keep=("q_a", "tau"), progress=None,
                    **simulate_options) -> BatchResult:
@@ -80,9 +206,10 @@ def simulate_batch(plant: Robot, controller, trajectory, *, seeds=(0,), model_er
         model_errors: plant inertia errors e > -1 (plant masses and inertias x (1 + e)).
         initial_errors: q_a(0) - q_d(0) on every joint [rad].
         keep: names of `KEEPABLE` to stack; () keeps the metrics only.
-        progress: None or callable(fraction), after each rollout.
+        progress: None or callable(fraction), after each kernel call (or rollout).
         **simulate_options: the other keywords of `simulate` (duration, control_rate,
-            substeps, disturbance, torque_limit, compiled, zero_order_hold).
+            substeps, disturbance, torque_limit, compiled, zero_order_hold, saturation,
+            sensors).
 
     Raises:
         InvalidInput: an empty or non-numeric grid, an unknown `keep` name, or an option
@@ -99,29 +226,32 @@ def simulate_batch(plant: Robot, controller, trajectory, *, seeds=(0,), model_er
         if name in simulate_options:
             raise InvalidInput(name, simulate_options[name], "not an option of simulate_batch "
                                "(the grid sets seed and initial_error)")
-    plants = {e: plant if e == 0 else Robot(plant.params.with_inertia_error(e)) for e in errors}
     grid = list(product(seeds, errors, initial))
-    outcomes = []
-    for r, (seed, error, init) in enumerate(grid):
-        outcomes.append(_rollout(plants[error], controller, trajectory, seed, init,
-                                 simulate_options, first=(r == 0)))
-        if progress is not None:
-            progress((r + 1) / len(grid))
-    return _stack(grid, outcomes, keep)
+    by_error: dict = {}
+    for e in errors:
+        members = [r for r, g in enumerate(grid) if g[1] == e]
+        part = _fraction(progress, len(by_error), len(errors))
+        plant_e = plant if e == 0 else Robot(plant.params.with_inertia_error(e))
+        results = simulate_many(plant_e, controller, trajectory,
+                                [(grid[r][0], grid[r][2]) for r in members],
+                                progress=part, **simulate_options)
+        by_error.update(zip(members, results, strict=True))
+    return _stack(grid, [_summary(by_error[r]) for r in range(len(grid))], keep)
 
 
-def _rollout(plant, controller, trajectory, seed, init, options, first):
-    """(result or None, status, failure time, metrics) of one rollout; the first one's
-    errors propagate (a bad option is the caller's mistake, not a rollout outcome)."""
-    try:
-        result = simulate(plant, controller, trajectory, seed=seed, initial_error=init,
-                          time_steps=False, **options)
-    except (RrrPinError, np.linalg.LinAlgError) as exc:
-        if first and isinstance(exc, InvalidInput):
-            raise
-        status = getattr(exc, "reason", None) or type(exc).__name__
-        return None, status, getattr(exc, "time", float("nan")), {}
-    return result, "ok", float("nan"), metrics(result)
+def _fraction(progress, done, parts):
+    """A progress callback for part `done` of `parts` equal parts of the whole."""
+    if progress is None:
+        return None
+    return lambda fraction: progress((done + fraction) / parts)
+
+
+def _summary(outcome):
+    """(result or None, status, failure time [s], metrics) of one rollout's outcome."""
+    if isinstance(outcome, SimulationResult):
+        return outcome, "ok", float("nan"), metrics(outcome)
+    status = getattr(outcome, "reason", None) or type(outcome).__name__
+    return None, status, getattr(outcome, "time", float("nan")), {}
 
 
 def _stack(grid, outcomes, keep) -> BatchResult:

@@ -99,6 +99,39 @@ def torque_activity(time, tau) -> dict:
             "torque_sign_flip_fraction": flips}
 
 
+TRACKING_METRICS = ("rms_joint_error_rad", "max_joint_error_rad",
+                    "max_joint_error_after_settling_rad", "rms_pose_error_m", "max_pose_error_m",
+                    "max_orientation_error_rad", "max_abs_torque_Nm", "rms_torque_Nm",
+                    "step_time_median_us", "step_time_p99_us")
+"""The scalar metrics `tracking_metrics` returns (a sweep row keeps these)."""
+
+
+def tracking_metrics(result, settling_time: float = SETTLING_TIME) -> dict:
+    """Return the `TRACKING_METRICS` of `result` as floats (NaN where undefined), with the
+    definitions of `metrics`, in a few whole-array passes: a sweep computes them for every
+    rollout. The 'after settling' window is time >= settling_time [s] (the whole run if
+    it ends before)."""
+    e = result.joint_error
+    abs_e, tau = np.abs(e), result.tau
+    first = int(np.searchsorted(result.time, settling_time))
+    first = first if first < len(result.time) else 0
+    position_error = np.hypot(*(result.pose[:, :2] - result.pose_desired[:, :2]).T)
+    step_us = np.asarray(result.step_time, dtype=float) * 1e6
+    return {
+        "rms_joint_error_rad": float(_rms(e)),
+        "max_joint_error_rad": float(abs_e.max()),
+        "max_joint_error_after_settling_rad": float(abs_e[first:].max()),
+        "rms_pose_error_m": float(_rms(position_error)),
+        "max_pose_error_m": float(position_error.max()),
+        "max_orientation_error_rad": float(
+            np.abs(wrap_angle(result.pose[:, 2] - result.pose_desired[:, 2])).max()),
+        "max_abs_torque_Nm": float(np.abs(tau).max()),
+        "rms_torque_Nm": float(_rms(tau)),
+        "step_time_median_us": _nan_statistic(np.median, step_us),
+        "step_time_p99_us": _nan_statistic(np.percentile, step_us, 99),
+    }
+
+
 def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") -> dict:
     """Return a flat dict of metrics (JSON-ready floats and lists; an undefined value,
     NaN, is None so that ``json.dumps(..., allow_nan=False)`` works).
@@ -118,33 +151,28 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
     """
     settling_time = as_scalar("settling_time", settling_time, minimum=0.0, unit="s")
     e = result.joint_error
-    # each |.| and max once: a sweep computes these for every rollout
     abs_e, abs_tau = np.abs(e), np.abs(result.tau)
     max_e, max_tau = abs_e.max(axis=0), abs_tau.max(axis=0)
     position_error = np.hypot(*(result.pose[:, :2] - result.pose_desired[:, :2]).T)
-    orientation_error = np.abs(wrap_angle(result.pose[:, 2] - result.pose_desired[:, 2]))
     mean_abs_e = abs_e.mean(axis=0)
     mean_abs_q_d = np.abs(result.q_d).mean(axis=0)
     range_q_d = result.q_d.max(axis=0) - result.q_d.min(axis=0)
     settled = result.time >= settling_time
     if not settled.any():
         settled = np.ones_like(result.time, dtype=bool)
-    max_e_settled = abs_e[settled].max(axis=0)
     threshold = convergence_threshold(e)
-    step_us = np.asarray(result.step_time, dtype=float) * 1e6
     info = result.info
+    tracking = tracking_metrics(result, settling_time)
     values = {
         "controller": info.get("controller", ""),
         "scenario": scenario or info.get("scenario", ""),
         "profile": info.get("profile", ""),
         "duration_s": float(result.time[-1]),
-        "rms_joint_error_rad": float(_rms(e)),
-        "max_joint_error_rad": float(max_e.max()),
+        **tracking,
         "rms_joint_error_per_joint_rad": _rms(e, axis=0).tolist(),
         "max_joint_error_per_joint_rad": max_e.tolist(),
         "settling_time_s": float(settling_time),
-        "max_joint_error_after_settling_rad": float(max_e_settled.max()),
-        "max_joint_error_after_settling_per_joint_rad": max_e_settled.tolist(),
+        "max_joint_error_after_settling_per_joint_rad": abs_e[settled].max(axis=0).tolist(),
         "convergence_threshold_rad": threshold,
         "convergence_time_s": convergence_time(result.time, e, threshold),
         "average_percentage_error": np.divide(
@@ -152,17 +180,10 @@ def metrics(result, settling_time: float = SETTLING_TIME, scenario: str = "") ->
             where=mean_abs_q_d > 0).tolist(),
         "average_percentage_error_of_range": np.divide(
             100 * mean_abs_e, range_q_d, out=np.full(3, np.nan), where=range_q_d > 0).tolist(),
-        "rms_pose_error_m": float(_rms(position_error)),
-        "max_pose_error_m": float(np.max(position_error)),
         "max_pose_error_after_settling_m": float(np.max(position_error[settled])),
-        "max_orientation_error_rad": float(np.max(orientation_error)),
-        "max_abs_torque_Nm": float(max_tau.max()),
         "max_abs_torque_per_joint_Nm": max_tau.tolist(),
         "max_abs_torque_first_500ms_Nm": float(abs_tau[result.time <= 0.5].max()),
-        "rms_torque_Nm": float(_rms(result.tau)),
         **torque_activity(result.time, result.tau),
         "saturated_steps": int(info.get("saturated_steps", 0)),
-        "step_time_median_us": _nan_statistic(np.median, step_us),
-        "step_time_p99_us": _nan_statistic(np.percentile, step_us, 99),
     }
     return {key: _json_ready(value) for key, value in values.items()}

@@ -98,6 +98,15 @@ class Scenario:
                             self.velocity_cutoff)
         return None if model.ideal else model
 
+    def simulate_options(self) -> dict:
+        """Return the keywords of `simulate` this case sets (all but plant, controller and
+        trajectory)."""
+        return {"duration": self.duration, "control_rate": self.control_rate,
+                "substeps": self.substeps, "disturbance": DISTURBANCES[self.disturbance],
+                "seed": self.seed, "initial_error": self.initial_error,
+                "torque_limit": self.torque_limit, "saturation": self.saturation,
+                "sensors": self.sensors}
+
     def to_dict(self) -> dict:
         """Return the fields as a plain dict (TOML/JSON friendly)."""
         return asdict(self)
@@ -136,11 +145,6 @@ def run(scenario: Scenario, progress=None, model_params=None):
     `model_params` as for `build`; `progress` is called with the fraction done.
     """
     plant, controller, trajectory = build(scenario, model_params)
-    result = simulate(
-        plant, controller, trajectory, duration=scenario.duration,
-        control_rate=scenario.control_rate, substeps=scenario.substeps,
-        disturbance=DISTURBANCES[scenario.disturbance], seed=scenario.seed,
-        initial_error=scenario.initial_error, torque_limit=scenario.torque_limit,
-        saturation=scenario.saturation, sensors=scenario.sensors, progress=progress,
-    )
+    result = simulate(plant, controller, trajectory, progress=progress,
+                      **scenario.simulate_options())
     return result, metrics(result, scenario=scenario.label)

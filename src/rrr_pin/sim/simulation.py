@@ -28,10 +28,10 @@ from ..errors import (
     as_scalar,
     as_vector,
 )
-from ..fast.kernels import DIVERGED, OK
+from ..fast.kernels import DIVERGED, OK, TORQUE_LIMIT
 from ..fast.loop import closed_loop
 from ..model.robot import fast_terms_of
-from .actuators import check_saturation
+from .actuators import apply_limit, check_saturation
 from .python_loop import python_loop
 from .result import SimulationError, SimulationResult
 from .sensors import SensorModel
@@ -135,7 +135,7 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
                                        sensors) if compiled is not False else "compiled=False"
     if compiled and reason is not None:
         raise CompiledLoopUnavailable(f"compiled=True, but {reason}")
-    run = _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
+    run = prepare_run(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
                    initial_error, torque_limit)
     run.saturation, run.sensors, run.seed = saturation, sensors, int(seed)
     controller.reset(run.pose0)
@@ -149,9 +149,15 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
         logs = python_loop(plant, controller, run, zero_order_hold, trajectory, progress)
     if progress is not None:
         progress(1.0)
-    info = _run_info(plant, controller, trajectory, disturbance, seed, control_rate,
-                     substeps, zero_order_hold, ran_compiled, run, torque_limit, saturation,
-                     sensors, logs)
+    info = run_info(plant, controller, trajectory, disturbance, seed, control_rate,
+                    substeps, zero_order_hold, ran_compiled, run, torque_limit, saturation,
+                    sensors, logs)
+    return result_of(run, logs, info)
+
+
+def result_of(run: RunSetup, logs: dict, info: dict) -> SimulationResult:
+    """The `SimulationResult` of a run from its setup, its loop's logs (q_a, dq_a, tau,
+    pose, gains, step_time) and its `run_info`."""
     ref = run.ref
     return SimulationResult(
         time=ref.time, q_a=logs["q_a"], dq_a=logs["dq_a"], q_d=ref.q, dq_d=ref.dq,
@@ -160,7 +166,7 @@ def simulate(plant, controller, trajectory, *, duration=None, control_rate=1000.
     )
 
 
-def _run_info(plant, controller, trajectory, disturbance, seed, control_rate, substeps,
+def run_info(plant, controller, trajectory, disturbance, seed, control_rate, substeps,
               zero_order_hold, ran_compiled, run, torque_limit, saturation, sensors,
               logs) -> dict:
     """The `SimulationResult.info` of a run: its settings as JSON-ready values."""
@@ -222,8 +228,8 @@ def _check_actuators_and_sensors(saturation, torque_limit, sensors, zero_order_h
                            "clipped or the state is measured by sensors (a sampled loop)")
 
 
-def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
-             initial_error, torque_limit) -> RunSetup:
+def prepare_run(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
+                initial_error, torque_limit) -> RunSetup:
     """Validate the run's settings and build what both loops share."""
     duration = trajectory.duration if duration is None else duration
     times = time_grid(duration, control_rate)
@@ -244,26 +250,43 @@ def _prepare(plant, trajectory, duration, control_rate, substeps, disturbance, s
                            f"instant, not {d_seq.shape}")
     q0 = ref.q[0] + initial
     pose0 = plant.forward_kinematics(q0, guess=ref.pose[0])
-    return RunSetup(ref, d_seq, q0, ref.dq[0].copy(), pose0, initial, 1.0 / control_rate, substeps,
-                torque_limit)
+    return RunSetup(ref, d_seq, q0, ref.dq[0].copy(), pose0, initial, 1.0 / control_rate,
+                    substeps, torque_limit)
+
+
+def compiled_error(status: int, k: int, run: RunSetup, tau_k) -> SimulationError | None:
+    """The error of a compiled run that stopped at control step k with kernel `status`:
+    `SimulationError` "diverged" (a non-finite torque or state) or "torque_limit" (tau_k,
+    the command at step k [N m], above the limit), with the time of step k; None for a
+    status the Python loop re-runs to report (a singularity, a lost assembly)."""
+    t = float(run.ref.time[k])
+    if status == DIVERGED:
+        return SimulationError("the state diverged (non-finite torque or state)", t,
+                               "diverged")
+    if status == TORQUE_LIMIT:
+        try:
+            apply_limit(np.array(tau_k, dtype=float), run.torque_limit, "stop", t)
+        except SimulationError as exc:
+            return exc
+    return None
 
 
 def _compiled_loop(plant, controller, run: RunSetup, progress=None) -> dict | None:
     """The compiled loop's logs, or None when it stopped early on a status the Python loop
-    reports (it then runs and raises the error with its time). A diverged state or torque
-    raises `SimulationError("diverged")` here, with the time of its control step. Leaves
-    the controller as the Python loop does."""
+    reports (it then runs and raises the error with its time); `compiled_error`s are
+    raised here. Leaves the controller as the Python loop does."""
     law_vector = controller.law_vector_for(run.dt_control)
     state = np.concatenate([run.q0, run.dq0, run.pose0, controller.pose])
     status, k, logs, model_pose = closed_loop(
         fast_terms_of(plant), fast_terms_of(controller.model), controller.compiled_law,
         law_vector, run.ref, state, run.disturbance, run.dt_control / run.substeps,
         run.substeps, run.torque_limit, progress)
-    if status == DIVERGED:
-        raise SimulationError("the state diverged (non-finite torque or state)",
-                              float(run.ref.time[k]), "diverged")
     if status != OK:
-        return None
+        error = compiled_error(status, k, run, logs[2][k])
+        if error is None:
+            return None
+        controller.adopt_compiled_state(law_vector, model_pose)
+        raise error
     controller.adopt_compiled_state(law_vector, model_pose)
     out = dict(zip(("q_a", "dq_a", "tau", "pose"), logs[:4], strict=True))
     out["gains"] = {"kp": logs[4], "kv": logs[5]}

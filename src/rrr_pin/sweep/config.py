@@ -5,7 +5,9 @@ variants x disturbance seeds. TOML tables (``examples/sweep_small.toml`` shows t
 
 - ``[sweep]``: name, design ("grid" or "random"), controllers (list of "ctc", "smc", "nn"),
   seeds (a count n for 0..n-1, or a list), torque_limit [N m] (optional: a rollout whose
-  torque exceeds it stops and is recorded as failed), chunk (rollouts per Dask task),
+  torque exceeds it stops and is recorded as failed), chunk (rollouts per Dask task, or
+  "auto": about a second of physics a task, at least 4 tasks a worker), time_steps (true:
+  re-time the controller for the step-time columns, and run the rollouts one by one),
   flush_rows / flush_seconds [s] (how often finished rows are written), max_rollouts (default
   100 000: a larger design is refused before it is expanded, unless --yes), rollout_timeout
   [s] (default 600: a rollout still running then ends as a row with status "timeout").
@@ -41,8 +43,8 @@ SCENARIO_FIELDS = ("profile", "trajectory", "disturbance", "model_error", "initi
                    "duration", "control_rate", "substeps")
 """Scenario fields a sweep may fix ([scenario]) or vary ([grid] / [random])."""
 SWEEP_KEYS = {"name": "", "design": "grid", "controllers": None, "seeds": 1,
-              "torque_limit": None, "chunk": 4, "flush_rows": 100, "flush_seconds": 10.0,
-              "max_rollouts": 100_000, "rollout_timeout": 600.0}
+              "torque_limit": None, "chunk": "auto", "flush_rows": 100, "flush_seconds": 10.0,
+              "max_rollouts": 100_000, "rollout_timeout": 600.0, "time_steps": False}
 """[sweep] keys and their defaults (controllers is required; no torque limit by default)."""
 
 
@@ -309,7 +311,12 @@ def _plan(raw, sweep, max_rollouts=math.inf):
     if limit is not None:
         limit = scalar_field("[sweep].torque_limit", limit, above=0.0, unit="N m")
     for key in ("chunk", "flush_rows"):
-        scalar_field(f"[sweep].{key}", sweep.get(key, SWEEP_KEYS[key]), minimum=1, integer=True)
+        if not (key == "chunk" and sweep.get(key, SWEEP_KEYS[key]) == "auto"):
+            scalar_field(f"[sweep].{key}", sweep.get(key, SWEEP_KEYS[key]), minimum=1,
+                         integer=True)
+    if not isinstance(sweep.get("time_steps", False), bool):
+        raise SweepConfigError("[sweep].time_steps", f"expected true or false, got "
+                               f"{sweep['time_steps']!r}")
     scalar_field("[sweep].flush_seconds", sweep.get("flush_seconds", SWEEP_KEYS["flush_seconds"]),
                  above=0.0, unit="s")
     _refuse_large(_point_count(raw, sweep.get("design", "grid")) * len(controllers)

@@ -1,22 +1,24 @@
 """One sweep rollout: a `Scenario` dict in, one row of metrics out, with a wall-clock limit.
 
-A worker keeps its `Robot`s per (profile, model error) in `cached_robot`, and `simulate` keeps
-the sampled references, so that a rollout costs little more than its compiled loop.
+A worker keeps its `Robot`s per (profile, model error) in `cached_robot` and its controllers
+in `cached_controller`, `simulate` keeps the sampled references, and a row holds only the
+`tracking_metrics`, so that a rollout costs little more than its compiled loop.
 """
 
 from __future__ import annotations
 
 import json
 import time
+from dataclasses import asdict
 
 import numpy as np
 
 from ..errors import RrrPinError
+from ..sim.metrics import TRACKING_METRICS
 
-METRIC_COLUMNS = ("rms_joint_error_rad", "max_joint_error_rad",
-                  "max_joint_error_after_settling_rad", "rms_pose_error_m", "max_pose_error_m",
-                  "max_orientation_error_rad", "max_abs_torque_Nm", "rms_torque_Nm")
-"""Metrics of `rrr_pin.sim.metrics.metrics` kept per row (null when the rollout failed)."""
+METRIC_COLUMNS = TRACKING_METRICS[:8]
+"""Metrics of `rrr_pin.sim.metrics.tracking_metrics` kept per row (null when the rollout
+failed)."""
 TIMING_COLUMNS = ("step_time_median_us", "step_time_p99_us", "wall_time_s")
 """Wall-clock columns: the only ones that differ between two runs of the same rollout."""
 
@@ -77,11 +79,24 @@ def cached_robot(profile_name: str, model_error: float = 0.0):
     return _ROBOTS[key]
 
 
+_CONTROLLERS: dict = {}
+"""This process's controllers by (controller, gains, profile): `simulate` resets a
+controller before each run (state, warm start and adapted gains), so one serves every
+rollout of its kind."""
+
+
+def cached_controller(spec):
+    """Return the process's controller of `Scenario` `spec` (on its nominal-profile model)."""
+    key = (spec.controller, json.dumps(spec.gains, sort_keys=True), spec.profile)
+    if key not in _CONTROLLERS:
+        _CONTROLLERS[key] = _controller(spec, cached_robot(spec.profile))
+    return _CONTROLLERS[key]
+
+
 def _simulate_scenario(spec, cache: bool, time_steps: bool, progress=None) -> dict:
-    """The metrics of one `Scenario`, its robots from the process cache when `cache`;
-    `progress` is simulate's (the rollout deadline)."""
-    from ..sim.disturbance import DISTURBANCES
-    from ..sim.metrics import metrics
+    """The `tracking_metrics` of one `Scenario`, its robots and controller from the process
+    cache when `cache`; `progress` is simulate's (the rollout deadline)."""
+    from ..sim.metrics import tracking_metrics
     from ..sim.scenario import TRAJECTORIES, build
     from ..sim.simulation import simulate
 
@@ -89,14 +104,11 @@ def _simulate_scenario(spec, cache: bool, time_steps: bool, progress=None) -> di
         plant, controller, trajectory = build(spec)
     else:
         plant = cached_robot(spec.profile, spec.model_error)
-        controller = _controller(spec, cached_robot(spec.profile))
+        controller = cached_controller(spec)
         trajectory = TRAJECTORIES[spec.trajectory]()
-    result = simulate(plant, controller, trajectory, duration=spec.duration,
-                      control_rate=spec.control_rate, substeps=spec.substeps,
-                      disturbance=DISTURBANCES[spec.disturbance], seed=spec.seed,
-                      initial_error=spec.initial_error, torque_limit=spec.torque_limit,
-                      time_steps=time_steps, progress=progress)
-    return metrics(result, scenario=spec.label)
+    result = simulate(plant, controller, trajectory, time_steps=time_steps, progress=progress,
+                      **spec.simulate_options())
+    return tracking_metrics(result)
 
 
 def _controller(spec, model):
@@ -110,15 +122,8 @@ def _controller(spec, model):
                           f"arguments the controller takes ({exc})") from None
 
 
-def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit,
-                timeout_s: float = 600.0, *, cache: bool = True,
-                time_steps: bool = False) -> dict:
-    """Simulate one scenario dict and return its row (`SCHEMA` columns); a rollout that runs
-    past `timeout_s` [s] of wall time stops at its next progress report (status "timeout").
-
-    `cache` takes the robots from this process's cache (`cached_robot`); `time_steps`
-    re-times the controller after a compiled run (the step-time columns are null without).
-    """
+def _start_row(index, key, variant, scenario, torque_limit):
+    """(Scenario, the row's identifying columns) of one rollout item."""
     from ..sim.scenario import Scenario
 
     spec = Scenario(**{**scenario, "torque_limit": torque_limit})
@@ -127,13 +132,103 @@ def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit
     row.update({k: scenario[k] for k in ("controller", "profile", "trajectory", "disturbance",
                                          "seed", "model_error", "initial_error", "duration",
                                          "control_rate", "substeps")})
+    return spec, row
+
+
+def _finish_row(row, outcome) -> dict:
+    """Fill `row` with the metrics of a finished rollout or the error that ended it."""
+    if isinstance(outcome, BaseException):
+        row.update(ok=False, status=_status(outcome), error_type=type(outcome).__name__,
+                   reason=str(outcome), failure_time_s=getattr(outcome, "time", None))
+    else:
+        row.update({k: outcome[k] if np.isfinite(outcome[k]) else None  # null, as when failed
+                    for k in METRIC_COLUMNS + TIMING_COLUMNS[:2]})
+    return row
+
+
+def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit,
+                timeout_s: float = 600.0, *, cache: bool = True,
+                time_steps: bool = False) -> dict:
+    """Simulate one scenario dict and return its row (`SCHEMA` columns); a rollout that runs
+    past `timeout_s` [s] of wall time stops at its next progress report (status "timeout").
+
+    `cache` takes the robots and controller from this process's cache (`cached_robot`,
+    `cached_controller`); `time_steps` re-times the controller after a compiled run (the
+    step-time columns are null without).
+    """
+    spec, row = _start_row(index, key, variant, scenario, torque_limit)
     started = time.perf_counter()
     try:
-        values = _simulate_scenario(spec, cache, time_steps, progress=_deadline(timeout_s))
+        outcome = _simulate_scenario(spec, cache, time_steps, progress=_deadline(timeout_s))
     except (RrrPinError, np.linalg.LinAlgError) as exc:
-        row.update(ok=False, status=_status(exc), error_type=type(exc).__name__,
-                   reason=str(exc), failure_time_s=getattr(exc, "time", None))
-    else:
-        row.update({k: values[k] for k in METRIC_COLUMNS + TIMING_COLUMNS[:2]})
+        outcome = exc
+    _finish_row(row, outcome)
     row["wall_time_s"] = time.perf_counter() - started
     return row
+
+
+BATCH_MIN_TIMEOUT = 1.0
+"""Rollouts are batched only under a time limit of at least this [s]: a batched rollout
+runs in one kernel call of at most `fast.loop.CHUNK_SUBSTEPS` RK4 steps (tens of ms) and
+cannot be stopped inside it."""
+
+
+def run_rollouts(items, *, time_steps: bool = False) -> list[dict]:
+    """Rows of (index, key, variant, scenario dict, torque_limit[, timeout_s]) items, in
+    order.
+
+    Rollouts that differ only in seed and initial error, and each fit in one kernel call,
+    run as one `sim.batch.simulate_many` batch (one compiled call for many of them: the
+    numbers of `run_rollout` bit for bit; a row's wall time is its share of the batch's);
+    the others, and all of them with `time_steps`, run one by one through `run_rollout`.
+    """
+    from ..fast.loop import CHUNK_SUBSTEPS
+
+    rows: list = [None] * len(items)
+    groups: dict = {}
+    for i, item in enumerate(items):
+        timeout_s = item[5] if len(item) > 5 else 600.0
+        spec, row = _start_row(*item[:5])
+        steps = None if spec.duration is None else \
+            (spec.duration * spec.control_rate + 1) * spec.substeps
+        if (time_steps or timeout_s < BATCH_MIN_TIMEOUT or steps is None
+                or steps > CHUNK_SUBSTEPS):
+            rows[i] = run_rollout(*item, time_steps=time_steps)
+            continue
+        shared = {k: v for k, v in asdict(spec).items() if k not in ("seed", "initial_error")}
+        groups.setdefault(json.dumps(shared, sort_keys=True), []).append((i, spec, row))
+    for members in groups.values():
+        _run_batch(members)
+        for i, _, row in members:
+            rows[i] = row
+    return rows
+
+
+def _run_batch(members) -> None:
+    """Fill the rows of (index, Scenario, row) rollouts that share all but seed and
+    initial error."""
+    from ..sim.batch import simulate_many
+    from ..sim.metrics import tracking_metrics
+    from ..sim.result import SimulationResult
+    from ..sim.scenario import TRAJECTORIES
+
+    spec = members[0][1]
+    options = spec.simulate_options()
+    del options["seed"], options["initial_error"]
+    started = time.perf_counter()
+
+    def run(points):
+        try:
+            return simulate_many(cached_robot(spec.profile, spec.model_error),
+                                 cached_controller(spec), TRAJECTORIES[spec.trajectory](),
+                                 points, **options)
+        except (RrrPinError, np.linalg.LinAlgError) as exc:  # the first point's error
+            return [exc] if len(points) == 1 else [run([p])[0] for p in points]
+
+    outcomes = run([(s.seed, s.initial_error) for _, s, _ in members])
+    for (_, _, row), outcome in zip(members, outcomes, strict=True):
+        _finish_row(row, tracking_metrics(outcome) if isinstance(outcome, SimulationResult)
+                    else outcome)
+    share = (time.perf_counter() - started) / len(members)
+    for _, _, row in members:
+        row["wall_time_s"] = share

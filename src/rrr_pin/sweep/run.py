@@ -24,6 +24,7 @@ import os
 import time
 import uuid
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import pyarrow as pa
@@ -32,7 +33,7 @@ import pyarrow.parquet as pq
 from ..atomic import write_atomic, write_text
 from ..errors import RrrPinError
 from .config import SweepConfig, scalar_field
-from .rollout import METRIC_COLUMNS, TIMING_COLUMNS, run_rollout
+from .rollout import METRIC_COLUMNS, TIMING_COLUMNS, run_rollouts
 
 SCHEMA = pa.schema(
     [("key", pa.string()), ("index", pa.int64()), ("controller", pa.string()),
@@ -68,10 +69,10 @@ class SchedulerTimeout(SweepError):
                          f" (is it a Dask scheduler, and reachable?)")
 
 
-def run_chunk(rollouts: list[tuple]) -> list[dict]:
+def run_chunk(rollouts: list[tuple], time_steps: bool = False) -> list[dict]:
     """Run (index, key, variant, scenario dict, torque_limit, timeout_s) tuples; return
-    their rows."""
-    return [run_rollout(*item) for item in rollouts]
+    their rows (`rollout.run_rollouts`)."""
+    return run_rollouts(rollouts, time_steps=time_steps)
 
 
 def read_rows(out_dir: str | Path, columns=None) -> pa.Table:
@@ -176,19 +177,19 @@ class SweepOutcome:
         return self.ran / self.elapsed_s if self.elapsed_s > 0 else 0.0
 
 
-def _serial(chunks):
+def _serial(chunks, task=run_chunk):
     for chunk in chunks:
-        yield run_chunk(chunk)
+        yield task(chunk)
 
 
-def run_distributed(client, chunks, in_flight: int):
-    """Yield the rows of each chunk run on the Dask `client`, with at most `in_flight` chunks
-    submitted at once; the chunks still in flight are cancelled when one raises or the caller
-    stops."""
+def run_distributed(client, chunks, in_flight: int, task=run_chunk):
+    """Yield the rows of each chunk run on the Dask `client` by `task` (default `run_chunk`),
+    with at most `in_flight` chunks submitted at once; the chunks still in flight are
+    cancelled when one raises or the caller stops."""
     from distributed import as_completed
 
     chunks = iter(chunks)
-    outstanding = [client.submit(run_chunk, c, pure=False) for c in
+    outstanding = [client.submit(task, c, pure=False) for c in
                    (next(chunks, None) for _ in range(in_flight)) if c is not None]
     pending = as_completed(outstanding)
     try:
@@ -198,7 +199,7 @@ def run_distributed(client, chunks, in_flight: int):
             future.release()
             nxt = next(chunks, None)
             if nxt is not None:
-                outstanding.append(client.submit(run_chunk, nxt, pure=False))
+                outstanding.append(client.submit(task, nxt, pure=False))
                 pending.add(outstanding[-1])
             yield rows
     finally:  # a chunk raised (or the caller stopped): the chunks in flight are not wanted
@@ -239,10 +240,8 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     started = time.perf_counter()
     done = _prepare(config, out_dir, resume)
     todo = [r for r in config.plan if r.key not in done]
-    chunk = config.option("chunk")
     timeout_s = config.option("rollout_timeout")
-    chunks = ([(r.index, r.key, r.variant, r.scenario, r.torque_limit, timeout_s)
-               for r in todo[i:i + chunk]] for i in range(0, len(todo), chunk))
+    task = partial(run_chunk, time_steps=config.option("time_steps"))
     journal = _Journal(out_dir / ROWS_DIR, config.option("flush_rows"),
                        config.option("flush_seconds"))
     owned = []  # cluster and client this call started, closed at the end
@@ -250,11 +249,13 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
         if todo and client is None and (scheduler is not None or workers != 0):
             owned = _start_client(scheduler, workers, scheduler_timeout)
             client = owned[0]
-        if client is None:
-            results = _serial(chunks)
-        else:
-            n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-            results = run_distributed(client, chunks, in_flight=2 * n_workers)
+        n_workers = 1 if client is None else max(
+            1, len(client.scheduler_info().get("workers", {})))
+        chunk = chunk_size(config, len(todo), n_workers)
+        chunks = ([(r.index, r.key, r.variant, r.scenario, r.torque_limit, timeout_s)
+                   for r in todo[i:i + chunk]] for i in range(0, len(todo), chunk))
+        results = (_serial(chunks, task) if client is None
+                   else run_distributed(client, chunks, 2 * n_workers, task))
         _consume(results, journal, len(config.plan), len(done), progress)
     finally:
         journal.flush()
@@ -264,6 +265,27 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     failed = table.num_rows - sum(table.column("ok").to_pylist())
     return SweepOutcome(out_dir, out_dir / RESULTS_FILE, table.num_rows, len(todo),
                         len(done), failed, time.perf_counter() - started)
+
+
+TASK_STEPS = 500_000
+"""RK4 steps a Dask task aims at with [sweep].chunk = "auto" (about a second of physics):
+enough that Dask's few milliseconds a task do not count, few enough for a steady bar."""
+
+
+def chunk_size(config: SweepConfig, rollouts: int, workers: int) -> int:
+    """Rollouts per task: [sweep].chunk, or for "auto" about `TASK_STEPS` RK4 steps of the
+    first rollout's kind, and at most a quarter of each worker's share (load balance)."""
+    chunk = config.option("chunk")
+    if chunk != "auto":
+        return int(chunk)
+    if not rollouts:
+        return 1
+    from ..sim.scenario import TRAJECTORIES, Scenario
+
+    spec = Scenario(**next(iter(config.plan)).scenario)
+    duration = spec.duration or TRAJECTORIES[spec.trajectory]().duration
+    steps = (duration * spec.control_rate + 1) * spec.substeps
+    return max(1, min(int(TASK_STEPS // steps), -(-rollouts // (4 * workers))))
 
 
 def _start_client(scheduler: str | None, workers: int | None,
