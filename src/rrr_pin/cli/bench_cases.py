@@ -206,6 +206,7 @@ def warm_up() -> float:
 
     CI runs this before the tests so that no test pays the first compilation (~5 s cold)."""
     from ..control import CONTROLLERS, ComputedTorque
+    from ..sim.batch import simulate_many
     from ..sim.simulation import simulate
     from ..sim.trajectory import circle
 
@@ -216,6 +217,7 @@ def warm_up() -> float:
     robot.terms(q_active, np.ones(3), pose)
     robot.forward_kinematics(q_active, pose)
     simulate(robot, ComputedTorque(robot), circle(), duration=0.01)  # CTC law + compiled loop
+    simulate_many(robot, ComputedTorque(robot), circle(), [(0, 0.0)], duration=0.01)  # batch
     for kind in CONTROLLERS.values():  # the fused laws
         controller = kind(robot)
         controller.reset(pose)

@@ -74,11 +74,16 @@ class BatchResult:
     def __len__(self) -> int:
         return len(self.seed)
 
-    def to_pandas(self):
-        """Return `rows` as a pandas DataFrame (one row per rollout)."""
-        import pandas as pd
+    def to_arrow(self):
+        """Return `rows` as a pyarrow Table (one row per rollout; metrics null where the
+        rollout failed)."""
+        import pyarrow as pa
 
-        return pd.DataFrame(self.rows)
+        return pa.Table.from_pylist(self.rows)
+
+    def to_pandas(self):
+        """Return `rows` as a pandas DataFrame (one row per rollout; needs pandas)."""
+        return self.to_arrow().to_pandas()
 
 
 def _grid(name, values, **limits):
@@ -228,9 +233,9 @@ def simulate_batch(plant: Robot, controller, trajectory, *, seeds=(0,), model_er
                                "(the grid sets seed and initial_error)")
     grid = list(product(seeds, errors, initial))
     by_error: dict = {}
-    for e in errors:
+    for done, e in enumerate(errors):
         members = [r for r, g in enumerate(grid) if g[1] == e]
-        part = _fraction(progress, len(by_error), len(errors))
+        part = _fraction(progress, done, len(errors))
         plant_e = plant if e == 0 else Robot(plant.params.with_inertia_error(e))
         results = simulate_many(plant_e, controller, trajectory,
                                 [(grid[r][0], grid[r][2]) for r in members],

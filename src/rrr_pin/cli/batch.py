@@ -1,0 +1,133 @@
+"""`rrr-pin batch`: a Monte Carlo grid of rollouts in one process (`sim.simulate_batch`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..atomic import write_atomic
+from .common import Progress, add_out_option, add_profile_options, robot_from_args, step
+
+SUMMARY_METRICS = ("rms_joint_error_rad", "max_abs_torque_Nm")
+"""Columns summarised per grid cell (mean and its 95 % t interval over the seeds)."""
+
+
+def _numbers(text: str) -> list[float]:
+    """A comma-separated list of numbers ("0,0.1,0.2")."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return values
+
+
+def _batch(args) -> int:
+    from ..control import CONTROLLERS, NeuralGainTuning, paper_initial_gains
+    from ..errors import InvalidInput
+    from ..sim.batch import simulate_batch
+    from ..sim.disturbance import DISTURBANCES
+    from ..sim.scenario import TRAJECTORIES
+
+    if not str(args.out).endswith((".csv", ".parquet")):
+        raise InvalidInput("--out", args.out, "a file name ending in .csv or .parquet")
+    if args.seeds < 1:
+        raise InvalidInput("--seeds", args.seeds, "a count >= 1 (seeds 0..N-1)")
+    robot = robot_from_args(args)
+    disturbance = DISTURBANCES[args.disturbance]
+    kind = CONTROLLERS[args.controller]
+    gains = paper_initial_gains(disturbance is not None) if issubclass(
+        kind, NeuralGainTuning) else {}
+    count = args.seeds * len(args.model_errors) * len(args.initial_errors)
+    print(f"{count} rollouts of {args.controller.upper()} on the {args.trajectory} "
+          f"({args.seeds} seeds x {len(args.model_errors)} model errors x "
+          f"{len(args.initial_errors)} initial errors) ...")
+    step("loading the compiled kernels (compiles them on a first run)", _warm_up)
+    batch = simulate_batch(
+        robot, kind(robot, **gains), TRAJECTORIES[args.trajectory](),
+        seeds=range(args.seeds), model_errors=args.model_errors,
+        initial_errors=args.initial_errors, keep=(), progress=Progress("batch"),
+        duration=args.duration, control_rate=args.rate, substeps=args.substeps,
+        disturbance=disturbance, torque_limit=args.torque_limit)
+    table = batch.to_arrow()
+    _write(table, args.out)
+    print(summary(batch))
+    print(f"wrote {args.out} ({len(batch)} rows)")
+    return 0
+
+
+def summary(batch) -> str:
+    """A Markdown table: per (model error, initial error), rollouts ok and the mean [95 %
+    interval] over the seeds of each of `SUMMARY_METRICS`."""
+    import numpy as np
+
+    from ..sim.statistics import t_interval
+
+    header = ["model error", "initial error [rad]", "ok"] + list(SUMMARY_METRICS)
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for error in dict.fromkeys(batch.model_error.tolist()):
+        for initial in dict.fromkeys(batch.initial_error.tolist()):
+            cell = (batch.model_error == error) & (batch.initial_error == initial)
+            rows = [r for r, keep in zip(batch.rows, cell, strict=True) if keep and r["ok"]]
+            values = []
+            for name in SUMMARY_METRICS:
+                mean, low, high = t_interval(np.array([r[name] for r in rows], dtype=float))
+                values.append(f"{mean:.4g} [{low:.4g}, {high:.4g}]")
+            lines.append(f"| {error:g} | {initial:g} | {len(rows)}/{int(cell.sum())} | "
+                         + " | ".join(values) + " |")
+    return "\n".join(lines)
+
+
+def _write(table, path: str) -> None:
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    if path.endswith(".parquet"):
+        write_atomic(path, lambda file: pq.write_table(table, file))
+    else:
+        write_atomic(path, lambda file: pcsv.write_csv(table, file))
+
+
+def _warm_up() -> None:
+    from .bench_cases import warm_up
+
+    warm_up()
+
+
+def add_batch(sub) -> None:
+    """Declare `rrr-pin batch`; its choices are the library's registries."""
+    from ..control import CONTROLLERS
+    from ..sim.disturbance import DISTURBANCES
+    from ..sim.scenario import TRAJECTORIES
+
+    parser = sub.add_parser(
+        "batch", help="a Monte Carlo grid of rollouts in one process: a table",
+        description="Run seeds x model errors x initial errors rollouts of one controller "
+        "(many rollouts a compiled call) and write one row per rollout (grid point, outcome, "
+        "metrics) to FILE; print the mean and 95 %% interval over the seeds per cell.")
+    add_profile_options(parser)
+    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="ctc",
+                        help="control law")
+    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle",
+                        help="desired platform path")
+    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="gaussian",
+                        help="torque disturbance added to the plant")
+    parser.add_argument("--seeds", type=int, default=100, metavar="N",
+                        help="disturbance seeds 0..N-1")
+    parser.add_argument("--model-errors", type=_numbers, default=[0.0], metavar="LIST",
+                        help="plant inertia errors e, comma-separated (masses x (1 + e)) "
+                             "(default 0)")
+    parser.add_argument("--initial-errors", type=_numbers, default=[0.0], metavar="LIST",
+                        help="initial joint errors [rad], comma-separated (default 0)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="simulated time [s] (default: the trajectory's)")
+    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                        help="control rate [Hz]")
+    parser.add_argument("--substeps", type=int, default=1, metavar="N",
+                        help="RK4 steps per control period (default 1)")
+    parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
+                        help="actuator torque limit [N m]: a rollout above it fails "
+                             "(default: no limit)")
+    add_out_option(parser, "table of rollouts (.csv or .parquet)", default="batch.csv",
+                   metavar="FILE")
+    parser.set_defaults(handler=_batch)
