@@ -195,11 +195,17 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path):
     (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
                 c.update(random={"samples": 2, "model_error": {"uniform": 5}})),
      r"\[random\]\.model_error\.uniform: expected \[lo, hi\]"),
-    # a draw outside the scenario's range names the distribution, not "design"
+    # a range outside the scenario's is refused from its ends, before any draw
     (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
                 c.update(random={"samples": 20, "model_error": {"uniform": [-3.0, -2.0]}})),
-     r"^\[random\]\.model_error\.uniform drew -2\.\d+: scenario\.model_error: expected a "
-     r"finite number in \(-1, "),
+     r"^\[random\]\.model_error\.uniform = \[-3\.0, -2\.0\]: scenario\.model_error: "
+     r"expected a finite number in \(-1, "),
+    (lambda c: (c["sweep"].update(design="random"), c.pop("grid"),
+                c.update(random={"samples": 2, "substeps": {"uniform": [1, 4]}})),
+     r"\[random\]\.substeps\.uniform: substeps is not a real-valued field; draw it with "
+     r"\{choice"),
+    (lambda c: c.update(gain_grid={"ctc": {"kp": [100.0, 100.0]}}),
+     r"\[gain_grid\.ctc\]\.kp: duplicate values"),
     # 0 and 0.0 are one value
     (lambda c: c["grid"].update(model_error=[0, 0.0]), r"\[grid\]\.model_error: duplicate"),
     # TOML true is not a torque of 1 N m

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import sys
 
 from .common import add_out_option
@@ -23,7 +24,9 @@ def _sweep(args) -> int:
             max_rollouts=limit)
     where = args.scheduler or ("this process" if args.workers == 0 else
                                f"a local Dask cluster of {args.workers or 'all'} workers")
-    print(f"sweep {config.name!r}: {len(config.plan)} rollouts on {where} -> {args.out}",
+    cores = 1 if args.workers == 0 else args.workers or os.cpu_count() or 1
+    print(f"sweep {config.name!r}: {len(config.plan)} rollouts on {where} -> {args.out}\n"
+          f"expected: {config.estimate().describe(cores)} (before rows already done)",
           file=sys.stderr, flush=True)
     outcome = run_sweep(config, args.out, workers=args.workers, scheduler=args.scheduler,
                         resume=args.resume, progress=not args.no_progress)

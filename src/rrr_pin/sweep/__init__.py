@@ -2,12 +2,13 @@
 
 from .config import SweepConfig, SweepConfigError
 from .report import summarize, write_report
-from .run import SweepError, load_results, run_sweep
+from .run import SweepError, SweepLocked, load_results, run_sweep
 
 __all__ = [
     "SweepConfig",
     "SweepConfigError",
     "SweepError",
+    "SweepLocked",
     "load_results",
     "run_sweep",
     "summarize",

@@ -19,40 +19,35 @@ rows already written stay in the journal for ``resume``).
 
 from __future__ import annotations
 
-import json
+import itertools
 import os
 import time
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-import pyarrow as pa
-import pyarrow.parquet as pq
-
-from ..atomic import write_atomic, write_text
-from ..errors import RrrPinError
 from .config import SweepConfig, scalar_field
-from .rollout import METRIC_COLUMNS, TIMING_COLUMNS, run_rollout
+from .directory import (
+    MANIFEST_FILE,
+    RESULTS_FILE,
+    ROWS_DIR,
+    SCHEMA,
+    Journal,
+    SweepError,
+    SweepLocked,
+    compact,
+    load_results,
+    lock_directory,
+    prepare,
+    read_rows,
+)
+from .rollout import run_rollout
 
-SCHEMA = pa.schema(
-    [("key", pa.string()), ("index", pa.int64()), ("controller", pa.string()),
-     ("variant", pa.string()), ("gains", pa.string()), ("profile", pa.string()),
-     ("trajectory", pa.string()), ("disturbance", pa.string()), ("seed", pa.int64()),
-     ("model_error", pa.float64()), ("initial_error", pa.float64()),
-     ("duration", pa.float64()), ("control_rate", pa.float64()), ("substeps", pa.int64()),
-     ("torque_limit", pa.float64()), ("ok", pa.bool_()), ("status", pa.string()),
-     ("error_type", pa.string()), ("reason", pa.string()), ("failure_time_s", pa.float64())]
-    + [(c, pa.float64()) for c in METRIC_COLUMNS + TIMING_COLUMNS])
-"""One row per rollout: parameters (duration null = the trajectory's own), outcome, metrics."""
-RESULTS_FILE, ROWS_DIR, MANIFEST_FILE = "results.parquet", "rows", "sweep.json"
-
+__all__ = ["MANIFEST_FILE", "RESULTS_FILE", "ROWS_DIR", "SCHEMA", "SchedulerTimeout",
+           "SweepError", "SweepLocked", "SweepOutcome", "load_results", "read_rows",
+           "run_chunk", "run_distributed", "run_sweep"]
 
 SCHEDULER_TIMEOUT = 10.0
 """How long connecting to a Dask scheduler may take [s] before `SchedulerTimeout`."""
-
-
-class SweepError(RrrPinError, RuntimeError):
-    """A sweep cannot run in its output directory (mixing sweeps, missing --resume)."""
 
 
 class SchedulerTimeout(SweepError):
@@ -72,89 +67,6 @@ def run_chunk(rollouts: list[tuple]) -> list[dict]:
     """Run (index, key, variant, scenario dict, torque_limit, timeout_s) tuples; return
     their rows."""
     return [run_rollout(*item) for item in rollouts]
-
-
-def read_rows(out_dir: str | Path, columns=None) -> pa.Table:
-    """Return every row in DIR's journal and results file (may hold repeats), as one table."""
-    out_dir = Path(out_dir)
-    files = sorted((out_dir / ROWS_DIR).glob("part-*.parquet"))
-    if (out_dir / RESULTS_FILE).exists():
-        files.append(out_dir / RESULTS_FILE)
-    tables = [pq.read_table(f, columns=columns, schema=SCHEMA) for f in files]
-    return pa.concat_tables(tables) if tables else SCHEMA.empty_table().select(
-        columns or SCHEMA.names)
-
-
-def load_results(out_dir: str | Path) -> pa.Table:
-    """Return DIR/results.parquet (one row per rollout, sorted by design index)."""
-    path = Path(out_dir) / RESULTS_FILE
-    if not path.exists():
-        raise SweepError(f"{path} does not exist: run the sweep into {out_dir} first (an "
-                         f"interrupted one completes with resume=True / --resume)")
-    return pq.read_table(path, schema=SCHEMA)
-
-
-class _Journal:
-    """Buffers finished rows and writes them as atomic part files in DIR/rows/."""
-
-    def __init__(self, rows_dir: Path, flush_rows: int, flush_seconds: float):
-        self.rows_dir, self.flush_rows, self.flush_seconds = rows_dir, flush_rows, flush_seconds
-        self.buffer: list[dict] = []
-        self.flushed_at = time.monotonic()
-
-    def add(self, rows: list[dict]) -> None:
-        self.buffer.extend(rows)
-        if (len(self.buffer) >= self.flush_rows
-                or time.monotonic() - self.flushed_at >= self.flush_seconds):
-            self.flush()
-
-    def flush(self) -> None:
-        self.flushed_at = time.monotonic()
-        if not self.buffer:
-            return
-        table = pa.Table.from_pylist(self.buffer, schema=SCHEMA)
-        name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
-        write_atomic(self.rows_dir / name, lambda file: pq.write_table(table, file))
-        self.buffer = []
-
-
-def _compact(out_dir: Path) -> pa.Table:
-    """Write DIR/results.parquet: journal + old results, one row per key, by index."""
-    table = read_rows(out_dir)
-    keys = table.column("key").to_pylist()
-    first: dict = {}
-    for i, key in enumerate(keys):
-        first.setdefault(key, i)
-    table = table.take(sorted(first.values())).sort_by("index")
-    write_atomic(out_dir / RESULTS_FILE, lambda file: pq.write_table(table, file))
-    return table
-
-
-def _prepare(config: SweepConfig, out_dir: Path, resume: bool) -> set[str]:
-    """Create DIR, check it belongs to this sweep, and return the keys already done."""
-    manifest = {"name": config.name, "rollouts": len(config.plan),
-                "keys_sha256": _keys_digest(config), "config": config.raw}
-    path = out_dir / MANIFEST_FILE
-    (out_dir / ROWS_DIR).mkdir(parents=True, exist_ok=True)
-    if path.exists():
-        old = json.loads(path.read_text())
-        if old.get("keys_sha256") != manifest["keys_sha256"]:
-            raise SweepError(f"{out_dir} holds another sweep ({old.get('name')!r}, "
-                             f"{old.get('rollouts')} rollouts); choose a new output directory")
-    for stale in (out_dir / ROWS_DIR).glob(".part-*.tmp"):  # a part cut short by a kill
-        stale.unlink()
-    done = set(read_rows(out_dir, columns=["key"]).column("key").to_pylist())
-    if done and not resume:
-        raise SweepError(f"{out_dir} already holds {len(done)} rows of this sweep; pass "
-                         f"resume=True (--resume) to complete it, or choose a new directory")
-    write_text(path, json.dumps(manifest, indent=2, sort_keys=True))
-    return done
-
-
-def _keys_digest(config: SweepConfig) -> str:
-    import hashlib
-
-    return hashlib.sha256("".join(r.key for r in config.plan).encode()).hexdigest()
 
 
 @dataclass(frozen=True)
@@ -225,9 +137,12 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
 
     Raises:
         SweepConfigError: the configuration is invalid (message names the field).
+        SweepLocked: another process is running a sweep into DIR (its pid and host named).
         SweepError: DIR holds another sweep, or rows of this one without `resume`.
         SchedulerTimeout: `scheduler` did not answer within `scheduler_timeout`.
 
+    DIR is locked for the whole call (`rrr_pin.sweep.directory`); with `resume`, damaged
+    row files and manifest are moved to DIR/quarantine/ with a `RuntimeWarning`.
     Local workers are started with the "spawn" method: a script that calls `run_sweep`
     must do so under ``if __name__ == "__main__":``.
     """
@@ -236,18 +151,33 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
     if workers is not None:
         workers = scalar_field("workers", workers, minimum=0, integer=True)
     out_dir = Path(out_dir)
+    with lock_directory(out_dir):
+        return _run_locked(config, out_dir, workers, scheduler, client, resume, progress,
+                           scheduler_timeout)
+
+
+def _run_locked(config, out_dir, workers, scheduler, client, resume, progress,
+                scheduler_timeout) -> SweepOutcome:
     started = time.perf_counter()
-    done = _prepare(config, out_dir, resume)
-    todo = [r for r in config.plan if r.key not in done]
+    done = prepare(config, out_dir, resume)
+    ran = [0]  # the plan is streamed, never held: count what goes out
+
+    def todo():
+        for rollout in config.plan:
+            if rollout.key not in done:
+                ran[0] += 1
+                yield rollout
+
     chunk = config.option("chunk")
     timeout_s = config.option("rollout_timeout")
     chunks = ([(r.index, r.key, r.variant, r.scenario, r.torque_limit, timeout_s)
-               for r in todo[i:i + chunk]] for i in range(0, len(todo), chunk))
-    journal = _Journal(out_dir / ROWS_DIR, config.option("flush_rows"),
-                       config.option("flush_seconds"))
+               for r in batch] for batch in _batches(todo(), chunk))
+    journal = Journal(out_dir / ROWS_DIR, config.option("flush_rows"),
+                      config.option("flush_seconds"))
     owned = []  # cluster and client this call started, closed at the end
     try:
-        if todo and client is None and (scheduler is not None or workers != 0):
+        if (len(config.plan) > len(done) and client is None
+                and (scheduler is not None or workers != 0)):
             owned = _start_client(scheduler, workers, scheduler_timeout)
             client = owned[0]
         if client is None:
@@ -260,10 +190,17 @@ def run_sweep(config: SweepConfig | str | Path, out_dir: str | Path, *, workers=
         journal.flush()
         for thing in owned:
             thing.close()
-    table = _compact(out_dir)
+    table = compact(out_dir)
     failed = table.num_rows - sum(table.column("ok").to_pylist())
-    return SweepOutcome(out_dir, out_dir / RESULTS_FILE, table.num_rows, len(todo),
+    return SweepOutcome(out_dir, out_dir / RESULTS_FILE, table.num_rows, ran[0],
                         len(done), failed, time.perf_counter() - started)
+
+
+def _batches(items, size: int):
+    """Yield lists of up to `size` consecutive items of the iterable `items`."""
+    items = iter(items)
+    while batch := list(itertools.islice(items, size)):
+        yield batch
 
 
 def _start_client(scheduler: str | None, workers: int | None,
@@ -309,7 +246,7 @@ def _connect(client_class, address: str, timeout: float):
     return box["client"]
 
 
-def _consume(results, journal: _Journal, total: int, done: int, progress: bool) -> None:
+def _consume(results, journal: Journal, total: int, done: int, progress: bool) -> None:
     from tqdm import tqdm
 
     failed = 0

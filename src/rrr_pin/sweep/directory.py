@@ -1,0 +1,245 @@
+"""A sweep's output directory DIR: its lock, manifest, Parquet journal and results file.
+
+- ``DIR/.lock``: one run at a time. `lock_directory` takes an OS advisory lock
+  (``fcntl.flock``) on it for the whole run and writes the holder's pid and host into it; a
+  second run refuses at once with `SweepLocked`. The kernel drops the lock when the holder's
+  process ends, however it ends, so a SIGKILLed run never leaves a stale lock behind.
+- ``DIR/sweep.json``: the manifest (name, rollout count, digest of the design); a directory
+  whose manifest names another design is refused.
+- ``DIR/rows/part-*.parquet``: the journal, one atomic part file per flush (`Journal`).
+- ``DIR/results.parquet``: the journal compacted, one row per rollout (`compact`).
+- ``DIR/quarantine/``: on resume, a part or results file that pyarrow cannot read and a
+  manifest that is not a JSON object are moved here (with a `RuntimeWarning` naming the
+  file and why); their rows are simply run again.
+
+Because the lock makes the run the directory's only writer, `prepare` also deletes the
+temporary files a killed atomic write left in DIR and DIR/rows.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import socket
+import time
+import uuid
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ..atomic import fsync_directory, remove_stale, write_atomic, write_text
+from ..errors import RrrPinError
+from .config import SweepConfig
+from .rollout import METRIC_COLUMNS, TIMING_COLUMNS
+
+SCHEMA = pa.schema(
+    [("key", pa.string()), ("index", pa.int64()), ("controller", pa.string()),
+     ("variant", pa.string()), ("gains", pa.string()), ("profile", pa.string()),
+     ("trajectory", pa.string()), ("disturbance", pa.string()), ("seed", pa.int64()),
+     ("model_error", pa.float64()), ("initial_error", pa.float64()),
+     ("duration", pa.float64()), ("control_rate", pa.float64()), ("substeps", pa.int64()),
+     ("torque_limit", pa.float64()), ("ok", pa.bool_()), ("status", pa.string()),
+     ("error_type", pa.string()), ("reason", pa.string()), ("failure_time_s", pa.float64())]
+    + [(c, pa.float64()) for c in METRIC_COLUMNS + TIMING_COLUMNS])
+"""One row per rollout: parameters (duration null = the trajectory's own), outcome, metrics."""
+RESULTS_FILE, ROWS_DIR, MANIFEST_FILE = "results.parquet", "rows", "sweep.json"
+LOCK_FILE, QUARANTINE_DIR = ".lock", "quarantine"
+
+
+class SweepError(RrrPinError, RuntimeError):
+    """A sweep cannot run in its output directory (mixing sweeps, missing --resume)."""
+
+
+class SweepLocked(SweepError):
+    """Another process is running a sweep into the same directory.
+
+    Attributes:
+        out_dir: the directory. pid, host: the holder's process id and host name, as it
+            wrote them (None if it had not yet).
+    """
+
+    def __init__(self, out_dir: Path, pid: int | None, host: str | None, since: str | None):
+        self.out_dir, self.pid, self.host = out_dir, pid, host
+        who = (f"pid {pid} on {host} (running since {since})" if pid is not None
+               else "another process (it has not written its pid yet)")
+        super().__init__(f"{out_dir} is in use by {who}: one sweep at a time writes a "
+                         f"directory; wait for it, stop it, or choose another directory")
+
+
+@contextmanager
+def lock_directory(out_dir: Path) -> Iterator[None]:
+    """Hold DIR/.lock for the duration of the block (creating DIR), or raise `SweepLocked`."""
+    import fcntl
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    handle = os.open(out_dir / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SweepLocked(out_dir, *_holder(handle)) from None
+        holder = {"pid": os.getpid(), "host": socket.gethostname(),
+                  "since": time.strftime("%Y-%m-%d %H:%M:%S")}
+        os.ftruncate(handle, 0)
+        os.pwrite(handle, json.dumps(holder).encode(), 0)
+        yield
+        os.ftruncate(handle, 0)
+    finally:
+        os.close(handle)  # releases the lock; so does the end of the process
+
+
+def _holder(handle: int) -> tuple:
+    try:
+        holder = json.loads(os.pread(handle, 4096, 0))
+        return int(holder["pid"]), str(holder["host"]), str(holder["since"])
+    except (ValueError, KeyError, TypeError):  # the holder is between lock and write
+        return None, None, None
+
+
+def read_rows(out_dir: str | Path, columns=None) -> pa.Table:
+    """Return every row in DIR's journal and results file (may hold repeats), as one table."""
+    out_dir = Path(out_dir)
+    tables = [pq.read_table(f, columns=columns, schema=SCHEMA) for f in _row_files(out_dir)]
+    return pa.concat_tables(tables) if tables else SCHEMA.empty_table().select(
+        columns or SCHEMA.names)
+
+
+def _row_files(out_dir: Path) -> list[Path]:
+    files = sorted((out_dir / ROWS_DIR).glob("part-*.parquet"))
+    if (out_dir / RESULTS_FILE).exists():
+        files.append(out_dir / RESULTS_FILE)
+    return files
+
+
+def load_results(out_dir: str | Path) -> pa.Table:
+    """Return DIR/results.parquet (one row per rollout, sorted by design index)."""
+    path = Path(out_dir) / RESULTS_FILE
+    if not path.exists():
+        raise SweepError(f"{path} does not exist: run the sweep into {out_dir} first (an "
+                         f"interrupted one completes with resume=True / --resume)")
+    return pq.read_table(path, schema=SCHEMA)
+
+
+class Journal:
+    """Buffers finished rows and writes them as atomic part files in DIR/rows/."""
+
+    def __init__(self, rows_dir: Path, flush_rows: int, flush_seconds: float):
+        self.rows_dir, self.flush_rows, self.flush_seconds = rows_dir, flush_rows, flush_seconds
+        self.buffer: list[dict] = []
+        self.flushed_at = time.monotonic()
+
+    def add(self, rows: list[dict]) -> None:
+        self.buffer.extend(rows)
+        if (len(self.buffer) >= self.flush_rows
+                or time.monotonic() - self.flushed_at >= self.flush_seconds):
+            self.flush()
+
+    def flush(self) -> None:
+        self.flushed_at = time.monotonic()
+        if not self.buffer:
+            return
+        table = pa.Table.from_pylist(self.buffer, schema=SCHEMA)
+        name = f"part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet"
+        write_atomic(self.rows_dir / name, lambda file: pq.write_table(table, file))
+        self.buffer = []
+
+
+def compact(out_dir: Path) -> pa.Table:
+    """Write DIR/results.parquet: journal + old results, one row per key, by index."""
+    table = read_rows(out_dir)
+    keys = table.column("key").to_pylist()
+    first: dict = {}
+    for i, key in enumerate(keys):
+        first.setdefault(key, i)
+    table = table.take(sorted(first.values())).sort_by("index")
+    write_atomic(out_dir / RESULTS_FILE, lambda file: pq.write_table(table, file))
+    return table
+
+
+def quarantine(out_dir: Path, path: Path, why: str) -> Path:
+    """Move `path` into DIR/quarantine/ (atomic rename, never over an earlier one), warn with
+    the reason, and return its new path."""
+    folder = out_dir / QUARANTINE_DIR
+    folder.mkdir(exist_ok=True)
+    target, n = folder / path.name, 0
+    while target.exists():
+        n += 1
+        target = folder / f"{path.name}.{n}"
+    os.replace(path, target)
+    fsync_directory(folder)
+    fsync_directory(path.parent)
+    warnings.warn(f"{path} is damaged ({why}); moved to {target}, its rows will run again",
+                  RuntimeWarning, stacklevel=4)
+    return target
+
+
+def prepare(config: SweepConfig, out_dir: Path, resume: bool) -> set[str]:
+    """Check that the locked DIR belongs to this sweep and return the keys already done.
+
+    With `resume`, damaged row files and manifest go to DIR/quarantine/ first."""
+    (out_dir / ROWS_DIR).mkdir(parents=True, exist_ok=True)
+    for folder in (out_dir, out_dir / ROWS_DIR):  # leftovers of writes cut short by a kill
+        remove_stale(folder)
+    digest = config.design_digest()
+    old = _read_manifest(out_dir / MANIFEST_FILE, out_dir, resume)
+    if old is not None and old.get("design_sha256") != digest and not _same_keys(old, config):
+        raise SweepError(f"{out_dir} holds another sweep ({old.get('name')!r}, "
+                         f"{old.get('rollouts')} rollouts); choose a new output directory")
+    done = _done_keys(out_dir, resume)
+    if done and not resume:
+        raise SweepError(f"{out_dir} already holds {len(done)} rows of this sweep; pass "
+                         f"resume=True (--resume) to complete it, or choose a new directory")
+    if done and old is None:  # no manifest vouches for the rows: each must be in the plan
+        foreign = done - {r.key for r in config.plan}
+        if foreign:
+            raise SweepError(f"{out_dir} holds {len(foreign)} rows of another sweep and no "
+                             f"readable {MANIFEST_FILE}; choose a new output directory")
+    manifest = {"name": config.name, "rollouts": len(config.plan), "design_sha256": digest,
+                "config": config.raw}
+    write_text(out_dir / MANIFEST_FILE, json.dumps(manifest, indent=2, sort_keys=True))
+    return done
+
+
+def _same_keys(old: dict, config: SweepConfig) -> bool:
+    """Whether a manifest that predates design digests lists this plan's keys (one pass)."""
+    if "keys_sha256" not in old:
+        return False
+    keys = hashlib.sha256("".join(r.key for r in config.plan).encode()).hexdigest()
+    return old["keys_sha256"] == keys
+
+
+def _read_manifest(path: Path, out_dir: Path, resume: bool) -> dict | None:
+    """The manifest as a dict, or None if there is none (or, on resume, a damaged one)."""
+    if not path.exists():
+        return None
+    try:
+        old = json.loads(path.read_bytes())
+        if not isinstance(old, dict):
+            raise ValueError(f"a JSON {type(old).__name__}, not an object")
+    except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+        if not resume:
+            raise SweepError(f"{path} is damaged ({exc}); pass resume=True (--resume) to set "
+                             f"it aside and complete the sweep") from None
+        quarantine(out_dir, path, f"not a JSON manifest: {exc}")
+        return None
+    return old
+
+
+def _done_keys(out_dir: Path, resume: bool) -> set[str]:
+    done: set[str] = set()
+    for path in _row_files(out_dir):
+        try:  # the whole file, so that a damaged data page is found now, not at compaction
+            keys = pq.read_table(path, schema=SCHEMA).column("key").to_pylist()
+        except (pa.ArrowException, OSError) as exc:
+            if not resume:
+                raise SweepError(f"{path} is damaged ({exc}); pass resume=True (--resume) "
+                                 f"to set it aside and run its rows again") from None
+            quarantine(out_dir, path, f"pyarrow cannot read it: {exc}")
+            continue
+        done.update(keys)
+    return done

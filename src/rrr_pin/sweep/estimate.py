@@ -1,0 +1,83 @@
+"""How long a sweep will take, from its design alone: rollouts x integration steps x cost.
+
+A rollout integrates ``duration x control_rate x substeps`` RK4 steps (duration: the
+scenario's, or its trajectory's own); its expected cost on one core is
+``ROLLOUT_OVERHEAD_S + steps x STEP_COST_S``. Over a grid the mean step count is exactly the
+product of the fields' means (every combination is run); over a random design it is the
+expected value (draws are independent). The two constants were measured on the compiled
+path, see `STEP_COST_S`; a machine of other speed scales the figure, not its order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+STEP_COST_S = 1.9e-6
+"""Wall time of one RK4 step of a rollout on the compiled path [s]: the slope of
+`run_rollout` wall time between 0.5 s and 2 s simulated at 1 kHz, 1 substep (the same for
+ctc, smc and nn within 10 %), on one core of the 2-core development machine (about
+1.4-1.7 ms at 0.5 s and 4.5-4.7 ms at 2 s; docs/api/sweep.md gives the snippet)."""
+ROLLOUT_OVERHEAD_S = 0.5e-3
+"""Wall time of a rollout beyond its steps [s] (robots cached, references, metrics): the
+intercept of the same measurement."""
+
+
+@dataclass(frozen=True)
+class SweepEstimate:
+    """`rollouts` in the plan, mean `steps` per rollout, expected `seconds` on one core [s]."""
+
+    rollouts: int
+    steps: float
+    seconds: float
+
+    def describe(self, workers: int = 1) -> str:
+        """One line: count, steps and expected time on `workers` cores."""
+        seconds = self.seconds / max(1, workers)
+        where = "one core" if workers <= 1 else f"{workers} cores"
+        return (f"{self.rollouts} rollouts of {self.steps:.3g} steps, about "
+                f"{_duration(seconds)} on {where}")
+
+
+def _duration(seconds: float) -> str:
+    for unit, size in (("d", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def field_mean(raw: dict, name: str, default):
+    """Mean of a scenario field over the design: its fixed value, the mean of its grid values
+    or of its distribution, else `default` (None if the field is not set anywhere)."""
+    if name in raw.get("scenario", {}):
+        return raw["scenario"][name]
+    if name in raw.get("grid", {}):
+        values = raw["grid"][name]
+        return sum(values) / len(values) if all(_number(v) for v in values) else values
+    spec = raw.get("random", {}).get(name)
+    if isinstance(spec, dict):
+        (kind, args), = spec.items()
+        if kind == "choice":
+            return sum(args) / len(args) if all(_number(v) for v in args) else args
+        return (args[0] + args[1]) / 2 if kind == "uniform" else args[0]
+    return default
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def estimate(raw: dict, rollouts: int) -> SweepEstimate:
+    """Return the expected cost of `rollouts` rollouts of the (checked) design `raw`."""
+    from ..sim.scenario import TRAJECTORIES, Scenario
+
+    defaults = Scenario()
+    duration = field_mean(raw, "duration", None)
+    if duration is None:  # each trajectory's own duration, averaged over the design
+        trajectories = field_mean(raw, "trajectory", defaults.trajectory)
+        names = trajectories if isinstance(trajectories, list) else [trajectories]
+        own: list[Any] = [TRAJECTORIES[t]() for t in names]
+        duration = sum(path.duration for path in own) / len(own)
+    steps = (duration * field_mean(raw, "control_rate", defaults.control_rate)
+             * field_mean(raw, "substeps", defaults.substeps))
+    return SweepEstimate(rollouts, steps, rollouts * (ROLLOUT_OVERHEAD_S + steps * STEP_COST_S))
