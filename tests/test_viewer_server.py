@@ -193,3 +193,42 @@ def test_failed_start_with_a_temporary_log_leaves_no_directory(tmp_path, monkeyp
 def test_bad_port_is_refused(port):
     with pytest.raises(InvalidInput, match=r"port: expected an integer in \[1, 65535\]"):
         MeshcatServer(port=port)
+
+
+def test_a_killed_parent_leaves_no_temporary_folder_after_the_next_start(tmp_path,
+                                                                           monkeypatch):
+    import tempfile
+
+    parent_code = textwrap.dedent(
+        """
+        import time
+        from rrr_pin.viewer.server import MeshcatServer
+        server = MeshcatServer()
+        print(server.log_path.parent, flush=True)
+        time.sleep(60)
+        """
+    )
+    parent = subprocess.Popen([sys.executable, "-c", parent_code], stdout=subprocess.PIPE,
+                              text=True, env={**os.environ, "TMPDIR": str(tmp_path)})
+    try:
+        orphan = Path(parent.stdout.readline().strip())
+        assert orphan.parent == tmp_path and (orphan / "server.log").exists()
+        parent.send_signal(signal.SIGKILL)  # its stop() never runs
+        parent.wait(5)
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
+    assert orphan.exists()
+    ours = tmp_path / "rrr_pin_meshcat_live"  # owned by a live process: kept
+    ours.mkdir()
+    (ours / "owner.pid").write_text(f"{os.getpid()}\n")
+    unowned = tmp_path / "rrr_pin_meshcat_new"  # no owner written yet: kept
+    unowned.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    with MeshcatServer() as server:
+        assert server.log_path.parent.exists()
+        assert not orphan.exists()
+        assert ours.exists() and unowned.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rrr_pin_meshcat_live",
+                                                          "rrr_pin_meshcat_new"]

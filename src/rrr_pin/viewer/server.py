@@ -11,6 +11,11 @@ meshcat 0.3.2's own launcher (`meshcat.Visualizer()`) has three faults this modu
 - a parent killed without running `atexit` leaves the server running; here the child watches
   its parent and exits when it is gone, and `stop()` ends it explicitly.
 
+A server started without a log path logs into a temporary folder ``rrr_pin_meshcat_*``
+holding ``owner.pid`` (the starting process's pid), removed by `stop()`. A parent killed by
+SIGKILL cannot remove it, so every start first removes the folders of this user whose owner
+is no longer alive (`remove_orphaned_folders`).
+
 On the client side, `connect()` replaces meshcat's blocking client (no reply timeout, a banner on
 stdout) and `Viewer.close()` replaces `Visualizer.close()`, which raises in 0.3.2.
 
@@ -26,6 +31,7 @@ import io
 import os
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -37,6 +43,7 @@ from rrr_pin.errors import InvalidType, RrrPinError, as_scalar
 LOOPBACK = "127.0.0.1"
 _WILDCARDS = ("", "0.0.0.0", "::")
 _PARENT_POLL_MS = 250
+TEMP_PREFIX, OWNER_FILE = "rrr_pin_meshcat_", "owner.pid"
 REPLY_TIMEOUT = 10.0
 """How long a meshcat command may wait for the server's reply before ViewerServerError [s]."""
 
@@ -87,8 +94,10 @@ class MeshcatServer:
             port = as_scalar("port", port, minimum=1, maximum=65535, integer=True)
         startup_timeout = as_scalar("startup_timeout", startup_timeout, above=0.0, unit="s")
         self._temp_dir = None
+        remove_orphaned_folders()
         if log_path is None:
-            self._temp_dir = tempfile.mkdtemp(prefix="rrr_pin_meshcat_")
+            self._temp_dir = tempfile.mkdtemp(prefix=TEMP_PREFIX)
+            (Path(self._temp_dir) / OWNER_FILE).write_text(f"{os.getpid()}\n")
             log_path = Path(self._temp_dir) / "server.log"
         self.log_path = Path(log_path)
         args = [sys.executable, "-u", "-m", "rrr_pin.viewer.server", "--host", host]
@@ -154,6 +163,30 @@ class MeshcatServer:
     def __repr__(self) -> str:
         state = "running" if self.is_running() else "stopped"
         return f"<MeshcatServer {self.web_url} pid={self.pid} {state}>"
+
+
+def remove_orphaned_folders(folder: str | os.PathLike | None = None) -> list[Path]:
+    """Delete the temporary log folders in `folder` (default: the system's temporary folder)
+    left by servers whose owner process is gone; return them.
+
+    Only folders of this user that hold an ``owner.pid`` naming a process that no longer
+    exists are touched: a folder being created (no owner yet) or owned by a live process, or
+    by another user, stays. A reused pid keeps its folder until that process ends too.
+    """
+    removed = []
+    for path in Path(folder or tempfile.gettempdir()).glob(f"{TEMP_PREFIX}*"):
+        try:
+            info = path.lstat()
+            if not stat.S_ISDIR(info.st_mode) or info.st_uid != os.getuid():
+                continue
+            owner = int((path / OWNER_FILE).read_text())
+            alive = owner <= 0 or _alive(owner)  # pid 0 or less would name a group
+        except (OSError, ValueError, OverflowError):
+            continue
+        if not alive:
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
 
 
 def connect(zmq_url: str):
