@@ -13,14 +13,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-STEP_COST_S = 1.9e-6
+STEP_COST_S = 2.5e-6
 """Wall time of one RK4 step of a rollout on the compiled path [s]: the slope of
-`run_rollout` wall time between 0.5 s and 2 s simulated at 1 kHz, 1 substep (the same for
-ctc, smc and nn within 10 %), on one core of the 2-core development machine (about
-1.4-1.7 ms at 0.5 s and 4.5-4.7 ms at 2 s; docs/api/sweep.md gives the snippet)."""
-ROLLOUT_OVERHEAD_S = 0.5e-3
+`run_rollout` wall time (best of 5) against steps at 0.5, 2 and 4 s simulated at 1 kHz,
+1 substep, on one core of the 2-core development machine under load: 2.6, 2.9 and 2.0 us for
+ctc, smc and nn (the snippet in docs/api/sweep.md measures it again)."""
+ROLLOUT_OVERHEAD_S = 1.2e-3
 """Wall time of a rollout beyond its steps [s] (robots cached, references, metrics): the
-intercept of the same measurement."""
+intercept of the same fit, 1.8, 1.1 and 0.8 ms for ctc, smc and nn."""
 
 
 @dataclass(frozen=True)
