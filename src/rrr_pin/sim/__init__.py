@@ -1,6 +1,6 @@
 """Closed-loop simulation: trajectories, disturbances, the simulator, results, metrics."""
 
-from .batch import BatchResult, simulate_batch
+from .batch import BatchResult, simulate_batch, simulate_many
 from .disturbance import (
     DISTURBANCES,
     ConstantDisturbance,
@@ -27,4 +27,5 @@ __all__ = [
     "line",
     "simulate",
     "simulate_batch",
+    "simulate_many",
 ]

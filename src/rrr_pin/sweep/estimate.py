@@ -13,14 +13,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-STEP_COST_S = 2.5e-6
-"""Wall time of one RK4 step of a rollout on the compiled path [s]: the slope of
-`run_rollout` wall time (best of 5) against steps at 0.5, 2 and 4 s simulated at 1 kHz,
-1 substep, on one core of the 2-core development machine under load: 2.6, 2.9 and 2.0 us for
-ctc, smc and nn (the snippet in docs/api/sweep.md measures it again)."""
-ROLLOUT_OVERHEAD_S = 1.2e-3
-"""Wall time of a rollout beyond its steps [s] (robots cached, references, metrics): the
-intercept of the same fit, 1.8, 1.1 and 0.8 ms for ctc, smc and nn."""
+STEP_COST_S = 2.3e-6
+"""Wall time of one RK4 step of a rollout on the compiled path [s]: the slope of the wall
+time per rollout of `sweep.run.run_chunk` (48 rollouts a chunk, batched, best of 5) against
+steps at 0.5, 2 and 4 s simulated at 1 kHz, 1 substep, on one core of the 2-core
+development machine: 2.2, 2.2 and 2.4 us for ctc, smc and nn."""
+ROLLOUT_OVERHEAD_S = 0.3e-3
+"""Wall time of a rollout beyond its steps [s] (reference, disturbance, start pose,
+metrics, row): the intercept of the same fit, 0.2, 0.7 and 0.0 ms for ctc, smc and nn
+(a rollout run alone, not batched, costs about 0.5 ms more)."""
 
 
 @dataclass(frozen=True)

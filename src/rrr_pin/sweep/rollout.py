@@ -158,6 +158,7 @@ def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit
     """
     spec, row = _start_row(index, key, variant, scenario, torque_limit)
     started = time.perf_counter()
+    outcome: dict | BaseException
     try:
         outcome = _simulate_scenario(spec, cache, time_steps, progress=_deadline(timeout_s))
     except (RrrPinError, np.linalg.LinAlgError) as exc:

@@ -210,10 +210,13 @@ def chunk_size(config: SweepConfig, rollouts: int, workers: int) -> int:
         return int(chunk)
     if not rollouts:
         return 1
+    from typing import Any
+
     from ..sim.scenario import TRAJECTORIES, Scenario
 
     spec = Scenario(**next(iter(config.plan)).scenario)
-    duration = spec.duration or TRAJECTORIES[spec.trajectory]().duration
+    path: Any = TRAJECTORIES[spec.trajectory]()
+    duration = spec.duration or path.duration
     steps = (duration * spec.control_rate + 1) * spec.substeps
     return max(1, min(int(TASK_STEPS // steps), -(-rollouts // (4 * workers))))
 
