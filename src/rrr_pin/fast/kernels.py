@@ -546,7 +546,7 @@ def _law_accel(law, gains, kp, kv, e, de, ddq, j):
     return ddq + kp * e + kv * de
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_ddq,
                        disturbance, law, gains, settings, start, stop, out_q, out_dq, out_tau,
                        out_pose, out_gains):
@@ -650,7 +650,7 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
     return OK, min(stop, n)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def closed_loop_batch_kernel(work_p, dyn_p, work_m, dyn_m, states, ref_q, ref_dq, ref_ddq,
                              disturbances, law, law_vectors, settings, out_q, out_dq, out_tau,
                              out_pose, out_gains, outcome, model_poses):

@@ -155,13 +155,15 @@ def _compiled_many(plant, controller, trajectory, points, progress, options) -> 
     settings = {k: options.get(k, _DEFAULTS[k]) for k in _PREPARE_KEYS}
     outcomes: list = [None] * len(points)
     runs, law_vectors, states = {}, [], []
+    shared = None
     for i, (seed, error) in enumerate(points):
-        run = _outcome(i, lambda s=seed, e=error: prepare_run(
-            plant, trajectory, seed=s, initial_error=e, **settings))
+        run = _outcome(i, lambda s=seed, e=error, r=shared: prepare_run(
+            plant, trajectory, seed=s, initial_error=e, reference=r, **settings))
         if isinstance(run, BaseException):
             outcomes[i] = run
             continue
         run.seed = int(seed)
+        shared = run.ref  # the first run's: one reference for the batch
         controller.reset(run.pose0)
         runs[i] = run
         law_vectors.append(controller.law_vector_for(run.dt_control))
@@ -175,6 +177,8 @@ def _compiled_many(plant, controller, trajectory, points, progress, options) -> 
         vectors, first.ref, np.array(states),
         np.array([run.disturbance for run in runs.values()]),
         first.dt_control / first.substeps, first.substeps, first.torque_limit, progress)
+    for array in vars(first.ref).values():  # shared by the results: read-only
+        array.flags.writeable = False
     nan_steps = np.full(len(first.ref.time), np.nan)
     for j, (i, run) in enumerate(runs.items()):
         error = None if statuses[j] == OK else compiled_error(statuses[j], steps[j], run,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..conventions import wrap_angle
@@ -31,6 +33,8 @@ def _json_ready(value):
 
 def _nan_statistic(function, values, *args):
     """function(values[finite], *args) as a float; NaN when no value is finite."""
+    if np.isnan(values).all():
+        return float("nan")
     finite = values[np.isfinite(values)]
     return float(function(finite, *args)) if len(finite) else float("nan")
 
@@ -106,27 +110,39 @@ TRACKING_METRICS = ("rms_joint_error_rad", "max_joint_error_rad",
 """The scalar metrics `tracking_metrics` returns (a sweep row keeps these)."""
 
 
+def _abs_max(a) -> float:
+    """max |a| over all entries, without an |a| temporary."""
+    return float(max(a.max(), -a.min()))
+
+
+def _flat_rms(a) -> float:
+    """sqrt(mean(a^2)) over all entries of a contiguous array, by one dot product."""
+    flat = np.ascontiguousarray(a).ravel()
+    return math.sqrt(float(flat @ flat) / flat.size)
+
+
 def tracking_metrics(result, settling_time: float = SETTLING_TIME) -> dict:
     """Return the `TRACKING_METRICS` of `result` as floats (NaN where undefined), with the
-    definitions of `metrics`, in a few whole-array passes: a sweep computes them for every
-    rollout. The 'after settling' window is time >= settling_time [s] (the whole run if
-    it ends before)."""
+    definitions of `metrics`, in a few whole-array passes (a sweep computes them for every
+    rollout; the sums are dot products, so they may differ from numpy's pairwise
+    `mean` in the last bit). The 'after settling' window is time >= settling_time [s]
+    (the whole run if it ends before)."""
     e = result.joint_error
-    abs_e, tau = np.abs(e), result.tau
     first = int(np.searchsorted(result.time, settling_time))
     first = first if first < len(result.time) else 0
-    position_error = np.hypot(*(result.pose[:, :2] - result.pose_desired[:, :2]).T)
+    offset = result.pose[:, :2] - result.pose_desired[:, :2]
+    squared = np.einsum("ij,ij->i", offset, offset)  # |position error|^2 [m^2]
     step_us = np.asarray(result.step_time, dtype=float) * 1e6
     return {
-        "rms_joint_error_rad": float(_rms(e)),
-        "max_joint_error_rad": float(abs_e.max()),
-        "max_joint_error_after_settling_rad": float(abs_e[first:].max()),
-        "rms_pose_error_m": float(_rms(position_error)),
-        "max_pose_error_m": float(position_error.max()),
+        "rms_joint_error_rad": _flat_rms(e),
+        "max_joint_error_rad": _abs_max(e),
+        "max_joint_error_after_settling_rad": _abs_max(e[first:]),
+        "rms_pose_error_m": math.sqrt(float(squared.sum()) / len(squared)),
+        "max_pose_error_m": math.sqrt(float(squared.max())),
         "max_orientation_error_rad": float(
             np.abs(wrap_angle(result.pose[:, 2] - result.pose_desired[:, 2])).max()),
-        "max_abs_torque_Nm": float(np.abs(tau).max()),
-        "rms_torque_Nm": float(_rms(tau)),
+        "max_abs_torque_Nm": _abs_max(result.tau),
+        "rms_torque_Nm": _flat_rms(result.tau),
         "step_time_median_us": _nan_statistic(np.median, step_us),
         "step_time_p99_us": _nan_statistic(np.percentile, step_us, 99),
     }

@@ -229,8 +229,9 @@ def _check_actuators_and_sensors(saturation, torque_limit, sensors, zero_order_h
 
 
 def prepare_run(plant, trajectory, duration, control_rate, substeps, disturbance, seed,
-                initial_error, torque_limit) -> RunSetup:
-    """Validate the run's settings and build what both loops share."""
+                initial_error, torque_limit, reference: Reference | None = None) -> RunSetup:
+    """Validate the run's settings and build what both loops share; `reference`, when
+    given, is this run's sampled reference (shared by the rollouts of a batch)."""
     duration = trajectory.duration if duration is None else duration
     times = time_grid(duration, control_rate)
     substeps = check_integration_steps(len(times) - 1, substeps)
@@ -238,7 +239,8 @@ def prepare_run(plant, trajectory, duration, control_rate, substeps, disturbance
         torque_limit = as_scalar("torque_limit", torque_limit, above=0.0, unit="N m")
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InvalidInput("seed", seed, "an integer >= 0")
-    ref = sampled_reference(plant, trajectory, times, control_rate)
+    ref = (sampled_reference(plant, trajectory, times, control_rate) if reference is None
+           else reference)
     initial = as_vector("initial_error", np.full(3, initial_error) if np.ndim(initial_error) == 0
                         else initial_error, 3)
     d_seq = (np.zeros((len(times), 3)) if disturbance is None

@@ -9,6 +9,7 @@ what only a draw can reveal (a normal draw beyond a field's bound) raises a
 
 from __future__ import annotations
 
+import copy
 import inspect
 import itertools
 import json
@@ -243,9 +244,10 @@ def expand(points: Design, controllers, variants_, seeds, torque_limit) -> Itera
     for point in points.points():
         for controller in controllers:
             for label, gains in variants_[controller]:
-                for seed in seeds:
-                    scenario = check_scenario("design", {**point, "controller": controller,
-                                                         "seed": seed, "gains": gains})
+                checked = check_scenario("design", {**point, "controller": controller,
+                                                    "seed": seeds[0], "gains": gains})
+                for seed in seeds:  # valid seeds (from_dict): only the seed differs
+                    scenario = {**checked, "seed": seed, "gains": copy.deepcopy(gains)}
                     key = rollout_key(scenario, torque_limit)
                     if not points.unique:  # a random design with choice-only fields can repeat
                         if key in seen:

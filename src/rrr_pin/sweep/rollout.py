@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict
 
 import numpy as np
 
@@ -196,8 +195,9 @@ def run_rollouts(items, *, time_steps: bool = False) -> list[dict]:
                 or steps > CHUNK_SUBSTEPS):
             rows[i] = run_rollout(*item, time_steps=time_steps)
             continue
-        shared = {k: v for k, v in asdict(spec).items() if k not in ("seed", "initial_error")}
-        groups.setdefault(json.dumps(shared, sort_keys=True), []).append((i, spec, row))
+        shared = {k: v for k, v in item[3].items() if k not in ("seed", "initial_error")}
+        groups.setdefault(json.dumps([shared, item[4]], sort_keys=True),
+                          []).append((i, spec, row))
     for members in groups.values():
         _run_batch(members)
         for i, _, row in members:
