@@ -361,6 +361,7 @@ def test_bench_sweep_rows_join_the_bench_table():
     assert build_parser().parse_args(["bench", "--sweep", "--quick"]).sweep
     rows = [Row(**r) for r in sweep_benchmark().rows(seeds=1, repeats=1, rollouts=30)]
     table = format_table(rows)
-    assert [r.unit for r in rows] == ["rollouts/s", "rollouts/s", "", "rollouts/s", "", "MiB"]
+    assert [r.unit for r in rows] == ["rollouts/s", "rollouts/s", "", "rollouts/s", "",
+                                      "rollouts/s", "", "MiB"]
     assert all(r.value > 0 for r in rows)
     assert "sweep client peak RSS, 30 rollouts on 2 workers" in table
