@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 
 from ..atomic import write_atomic
-from .common import Progress, add_out_option, add_profile_options, robot_from_args, step
+from .common import (
+    Progress,
+    add_out_option,
+    add_profile_options,
+    add_run_options,
+    load_kernels,
+    robot_from_args,
+)
 
 SUMMARY_METRICS = ("rms_joint_error_rad", "max_abs_torque_Nm")
 """Columns summarised per grid cell (mean and its 95 % t interval over the seeds)."""
@@ -43,7 +50,7 @@ def _batch(args) -> int:
     print(f"{count} rollouts of {args.controller.upper()} on the {args.trajectory} "
           f"({args.seeds} seeds x {len(args.model_errors)} model errors x "
           f"{len(args.initial_errors)} initial errors) ...")
-    step("loading the compiled kernels (compiles them on a first run)", _warm_up)
+    load_kernels()
     batch = simulate_batch(
         robot, kind(robot, **gains), TRAJECTORIES[args.trajectory](),
         seeds=range(args.seeds), model_errors=args.model_errors,
@@ -89,30 +96,15 @@ def _write(table, path: str) -> None:
         write_atomic(path, lambda file: pcsv.write_csv(table, file))
 
 
-def _warm_up() -> None:
-    from .bench_cases import warm_up
-
-    warm_up()
-
-
 def add_batch(sub) -> None:
     """Declare `rrr-pin batch`; its choices are the library's registries."""
-    from ..control import CONTROLLERS
-    from ..sim.disturbance import DISTURBANCES
-    from ..sim.scenario import TRAJECTORIES
-
     parser = sub.add_parser(
         "batch", help="a Monte Carlo grid of rollouts in one process: a table",
         description="Run seeds x model errors x initial errors rollouts of one controller "
         "(many rollouts a compiled call) and write one row per rollout (grid point, outcome, "
         "metrics) to FILE; print the mean and 95 %% interval over the seeds per cell.")
     add_profile_options(parser)
-    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="ctc",
-                        help="control law")
-    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle",
-                        help="desired platform path")
-    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="gaussian",
-                        help="torque disturbance added to the plant")
+    add_run_options(parser, controller="ctc", disturbance="gaussian")
     parser.add_argument("--seeds", type=int, default=100, metavar="N",
                         help="disturbance seeds 0..N-1")
     parser.add_argument("--model-errors", type=_numbers, default=[0.0], metavar="LIST",
@@ -120,12 +112,6 @@ def add_batch(sub) -> None:
                              "(default 0)")
     parser.add_argument("--initial-errors", type=_numbers, default=[0.0], metavar="LIST",
                         help="initial joint errors [rad], comma-separated (default 0)")
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
-                        help="simulated time [s] (default: the trajectory's)")
-    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                        help="control rate [Hz]")
-    parser.add_argument("--substeps", type=int, default=1, metavar="N",
-                        help="RK4 steps per control period (default 1)")
     parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
                         help="actuator torque limit [N m]: a rollout above it fails "
                              "(default: no limit)")

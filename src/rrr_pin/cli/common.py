@@ -111,3 +111,33 @@ def step(label: str, work, stream=None):
     result = work()
     print(f" done in {time.monotonic() - start:.1f} s", file=stream, flush=True)
     return result
+
+
+def load_kernels() -> None:
+    """Load (or on a first run compile) the numba kernels as one named step on stderr."""
+    from .bench_cases import warm_up
+
+    step("loading the compiled kernels (compiles them on a first run)", warm_up)
+
+
+def add_run_options(parser: argparse.ArgumentParser, controller: str,
+                    disturbance: str) -> None:
+    """Declare what a closed-loop run is: --controller, --trajectory, --disturbance (their
+    choices are the library's registries), --duration, --rate and --substeps."""
+    from ..control import CONTROLLERS
+    from ..sim.disturbance import DISTURBANCES
+    from ..sim.scenario import TRAJECTORIES
+
+    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default=controller,
+                        help="control law: ctc computed torque, smc hybrid sliding mode, nn "
+                        "neural-network gain tuning")
+    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle",
+                        help="desired platform path")
+    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default=disturbance,
+                        help="torque disturbance added to the plant")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="simulated time [s] (default: the trajectory's)")
+    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                        help="control rate [Hz]")
+    parser.add_argument("--substeps", type=int, default=1, metavar="N",
+                        help="RK4 steps per control period (default 1)")

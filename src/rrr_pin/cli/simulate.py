@@ -6,7 +6,7 @@ import sys
 from typing import Any
 
 from ..atomic import write_text
-from .common import Progress, add_out_option, add_profile_options, step
+from .common import Progress, add_out_option, add_profile_options, add_run_options, load_kernels
 
 
 def _scenario(args):
@@ -70,7 +70,7 @@ def _simulate(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     where = f"params {args.params!r}" if args.params else f"profile {args.profile!r}"
     print(f"simulating {scenario.label} with {args.controller.upper()} on {where} ...")
-    step("loading the compiled kernels (compiles them on a first run)", _warm_up)
+    load_kernels()
     try:
         result, metric = run(scenario, progress=Progress("simulate"), model_params=model_params)
     except UnreachablePose as exc:
@@ -91,18 +91,9 @@ def _simulate(args) -> int:
     return 0
 
 
-def _warm_up() -> None:
-    from .bench_cases import warm_up
-
-    warm_up()
-
-
 def add_simulate(sub) -> None:
     """Declare `rrr-pin simulate`; its choices are the library's registries."""
-    from ..control import CONTROLLERS
     from ..sim.actuators import SATURATION_MODES
-    from ..sim.disturbance import DISTURBANCES
-    from ..sim.scenario import TRAJECTORIES
     from ..sim.sensors import DEFAULT_CUTOFF, VELOCITY_SOURCES
 
     parser = sub.add_parser(
@@ -110,24 +101,12 @@ def add_simulate(sub) -> None:
         description="Simulate one controller on one trajectory (RK4 at the control rate, "
         "zero-order hold) and write DIR/metrics.json, DIR/result.npz and the figures.")
     add_profile_options(parser)
-    parser.add_argument("--controller", choices=tuple(CONTROLLERS), default="nn",
-                        help="control law: ctc computed torque, smc hybrid sliding mode, nn "
-                        "neural-network gain tuning")
-    parser.add_argument("--trajectory", choices=tuple(TRAJECTORIES), default="circle",
-                        help="desired platform path")
-    parser.add_argument("--disturbance", choices=tuple(DISTURBANCES), default="none",
-                        help="torque disturbance added to the plant")
+    add_run_options(parser, controller="nn", disturbance="none")
     parser.add_argument("--seed", type=int, default=0, help="disturbance seed")
     parser.add_argument("--model-error", type=float, default=0.0, metavar="FRACTION",
                         help="plant masses and inertias x (1 + FRACTION) vs the model")
     parser.add_argument("--initial-error", type=float, default=0.0, metavar="RAD",
                         help="initial joint error on every joint [rad]")
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
-                        help="simulated time [s] (default: the trajectory's)")
-    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                        help="control rate [Hz]")
-    parser.add_argument("--substeps", type=int, default=1, metavar="N",
-                        help="RK4 steps per control period (default 1)")
     parser.add_argument("--torque-limit", type=float, default=None, metavar="NM",
                         help="actuator torque limit [N m] (default: no limit)")
     parser.add_argument("--saturation", choices=SATURATION_MODES, default="stop",
