@@ -246,3 +246,29 @@ def test_a_sweep_in_auto_chunks_gives_the_rows_of_one_rollout_a_chunk(tmp_path):
         tables.append(load_results(tmp_path / str(chunk)).drop_columns(["wall_time_s"]))
     assert tables[0].equals(tables[1])
     assert json.loads(json.dumps(tables[0].column("status").to_pylist())).count("ok") == 8
+
+
+def test_a_rollout_the_python_loop_reruns_leaves_the_controller_as_that_run(paper_robot,
+                                                                          monkeypatch):
+    """A kernel status the Python loop must report (here forced on the last rollout) re-runs
+    that rollout in Python, and the controller ends as that run left it."""
+    from rrr_pin.fast.kernels import FK_FAILED
+    from rrr_pin.sim import batch as sim_batch
+
+    real = sim_batch.closed_loop_batch
+
+    def last_one_fails(*args, **kwargs):
+        statuses, steps, logs, poses = real(*args, **kwargs)
+        statuses[-1], steps[-1] = FK_FAILED, 50  # as if FK failed at step 50
+        return statuses, steps, logs, poses
+
+    monkeypatch.setattr(sim_batch, "closed_loop_batch", last_one_fails)
+    points = [(0, 0.0), (1, 0.01)]
+    batched, single = NeuralGainTuning(paper_robot), NeuralGainTuning(paper_robot)
+    outcomes = simulate_many(paper_robot, batched, circle(), points, duration=0.1,
+                             disturbance=GaussianDisturbance())
+    rerun = simulate(paper_robot, single, circle(), seed=1, initial_error=0.01, duration=0.1,
+                     disturbance=GaussianDisturbance(), compiled=False, time_steps=False)
+    _same_outcome(outcomes[1], rerun)
+    assert np.array_equal(batched.law_vector, single.law_vector)
+    assert np.array_equal(batched.pose, single.pose)

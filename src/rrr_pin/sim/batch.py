@@ -181,13 +181,13 @@ def _compiled_many(plant, controller, trajectory, points, progress, options) -> 
         array.flags.writeable = False
     nan_steps = np.full(len(first.ref.time), np.nan)
     for j, (i, run) in enumerate(runs.items()):
-        error = None if statuses[j] == OK else compiled_error(statuses[j], steps[j], run,
-                                                              logs[2][j][steps[j]])
-        if error is not None:
-            outcomes[i] = error
+        failure = None if statuses[j] == OK else compiled_error(statuses[j], steps[j], run,
+                                                                logs[2][j][steps[j]])
+        if failure is not None:
+            outcomes[i] = failure
         elif statuses[j] != OK:
-            seed, error = points[i]
-            outcomes[i] = _outcome(i, lambda s=seed, e=error: simulate(
+            seed, initial = points[i]
+            outcomes[i] = _outcome(i, lambda s=seed, e=initial: simulate(
                 plant, controller, trajectory, seed=s, initial_error=e, time_steps=False,
                 **{**options, "compiled": False}))
         else:
@@ -197,7 +197,7 @@ def _compiled_many(plant, controller, trajectory, points, progress, options) -> 
             }, run_info(plant, controller, trajectory, settings["disturbance"], run.seed,
                         settings["control_rate"], run.substeps, True, True, run,
                         run.torque_limit, "stop", options.get("sensors"), {}))
-    if statuses[-1] == OK or error is not None:  # else the Python re-run left it
+    if statuses[-1] == OK or failure is not None:  # else the Python re-run left it
         controller.adopt_compiled_state(vectors[-1], model_poses[-1])
     return outcomes
 
