@@ -272,3 +272,13 @@ def test_a_rollout_the_python_loop_reruns_leaves_the_controller_as_that_run(pape
     _same_outcome(outcomes[1], rerun)
     assert np.array_equal(batched.law_vector, single.law_vector)
     assert np.array_equal(batched.pose, single.pose)
+
+
+def test_a_worker_keeps_a_bounded_number_of_robots():
+    """A random design over model_error draws a plant per rollout: the cache stays bounded."""
+    from rrr_pin.sweep.rollout import CACHED_ROBOTS, cached_robot
+
+    for k in range(CACHED_ROBOTS + 4):
+        cached_robot("paper", 0.01 * (k + 1))
+    assert cached_robot.cache_info().currsize == CACHED_ROBOTS
+    assert cached_robot("paper", 0.05) is cached_robot("paper", 0.05)

@@ -7,6 +7,7 @@ in `cached_controller`, `simulate` keeps the sampled references, and a row holds
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 
@@ -59,37 +60,42 @@ def _status(exc) -> str:
                                             else "error")
 
 
-_ROBOTS: dict = {}
-"""This process's `Robot`s by (profile, model error): a worker builds each plant and model
-once (URDF -> Pinocchio -> geometry costs ~7 ms), not twice a rollout."""
+CACHED_ROBOTS, CACHED_CONTROLLERS = 16, 32
+"""How many `Robot`s and controllers a worker keeps (least recently used go first): a
+random design over model_error draws a new plant for every rollout."""
 
 
+@functools.lru_cache(maxsize=CACHED_ROBOTS)
 def cached_robot(profile_name: str, model_error: float = 0.0):
     """Return the process's `Robot` of `profile_name` with masses and inertias x
-    (1 + model_error), built on first use (robots hold no state between calls)."""
+    (1 + model_error), built on first use (URDF -> Pinocchio -> geometry costs ~7 ms;
+    robots hold no state between calls)."""
     from ..model.params import profile
     from ..model.robot import Robot
 
-    key = (profile_name, float(model_error))
-    if key not in _ROBOTS:
-        params = profile(profile_name)
-        _ROBOTS[key] = Robot(params if model_error == 0 else
-                             params.with_inertia_error(model_error))
-    return _ROBOTS[key]
-
-
-_CONTROLLERS: dict = {}
-"""This process's controllers by (controller, gains, profile): `simulate` resets a
-controller before each run (state, warm start and adapted gains), so one serves every
-rollout of its kind."""
+    params = profile(profile_name)
+    return Robot(params if model_error == 0 else params.with_inertia_error(model_error))
 
 
 def cached_controller(spec):
-    """Return the process's controller of `Scenario` `spec` (on its nominal-profile model)."""
-    key = (spec.controller, json.dumps(spec.gains, sort_keys=True), spec.profile)
-    if key not in _CONTROLLERS:
-        _CONTROLLERS[key] = _controller(spec, cached_robot(spec.profile))
-    return _CONTROLLERS[key]
+    """Return the process's controller of `Scenario` `spec` (on its nominal-profile model):
+    `simulate` resets a controller before each run (state, warm start and adapted gains),
+    so one serves every rollout of its kind."""
+    return _controller_of(spec.controller, json.dumps(spec.gains, sort_keys=True),
+                          spec.profile)
+
+
+@functools.lru_cache(maxsize=CACHED_CONTROLLERS)
+def _controller_of(name: str, gains: str, profile_name: str):
+    from ..control import CONTROLLERS
+    from ..errors import InvalidType
+
+    arguments = json.loads(gains)
+    try:
+        return CONTROLLERS[name](cached_robot(profile_name), **arguments)
+    except TypeError as exc:  # an argument the controller does not take
+        raise InvalidType(f"scenario.gains for {name!r}", arguments,
+                          f"arguments the controller takes ({exc})") from None
 
 
 def _simulate_scenario(spec, cache: bool, time_steps: bool, progress=None) -> dict:
@@ -108,17 +114,6 @@ def _simulate_scenario(spec, cache: bool, time_steps: bool, progress=None) -> di
     result = simulate(plant, controller, trajectory, time_steps=time_steps, progress=progress,
                       **spec.simulate_options())
     return tracking_metrics(result)
-
-
-def _controller(spec, model):
-    from ..control import CONTROLLERS
-    from ..errors import InvalidType
-
-    try:
-        return CONTROLLERS[spec.controller](model, **spec.gains)
-    except TypeError as exc:  # an argument the controller does not take
-        raise InvalidType(f"scenario.gains for {spec.controller!r}", spec.gains,
-                          f"arguments the controller takes ({exc})") from None
 
 
 def _start_row(index, key, variant, scenario, torque_limit):
