@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -107,7 +108,8 @@ def scaling(seeds: int = 400, repeats: int = 3) -> dict:
                 ran, elapsed = _timed_sweep(configs[n], clients[1])
                 best["times"][ran] = min(best["times"].get(ran, np.inf), elapsed)
     (short, t_short), (long, t_long) = sorted(best["times"].items())
-    best["marginal"] = (long - short) / (t_long - t_short)
+    # a sweep too small for its extra rollouts to outlast the timing noise has no figure
+    best["marginal"] = (long - short) / (t_long - t_short) if t_long > t_short else math.nan
     return best
 
 

@@ -359,7 +359,7 @@ def test_bench_sweep_rows_join_the_bench_table():
     from rrr_pin.cli.bench import Row, format_table, sweep_benchmark
 
     assert build_parser().parse_args(["bench", "--sweep", "--quick"]).sweep
-    rows = [Row(**r) for r in sweep_benchmark().rows(seeds=1, repeats=1, rollouts=30)]
+    rows = [Row(**r) for r in sweep_benchmark().rows(seeds=20, repeats=1, rollouts=30)]
     table = format_table(rows)
     assert [r.unit for r in rows] == ["rollouts/s", "rollouts/s", "", "rollouts/s", "",
                                       "rollouts/s", "", "MiB"]

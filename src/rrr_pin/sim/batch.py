@@ -99,8 +99,9 @@ def simulate_many(plant: Robot, controller, trajectory, points, *, progress=None
     `SimulationResult` or the error that ended it (an `RrrPinError` or LinAlgError).
 
     Args:
-        plant, controller, trajectory: as for `simulate` (the controller is reset before
-            each rollout and left as after the last one).
+        plant: the `Robot` that moves, as for `simulate`.
+        controller: as for `simulate` (reset before each rollout, left as after the last).
+        trajectory: as for `simulate`.
         points: (seed, initial_error [rad], scalar or (3,)) pairs.
         progress: None or callable(fraction), after each kernel call (or rollout).
         **simulate_options: the other keywords of `simulate` but seed, initial_error,
