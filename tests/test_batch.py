@@ -1,6 +1,5 @@
 """Batched rollouts: one compiled call for many, the numbers of one call each, bit for bit."""
 
-import json
 import math
 
 import numpy as np
@@ -226,7 +225,7 @@ def test_auto_chunk_aims_at_a_second_of_physics_and_balances_workers(monkeypatch
     config = _config()
     assert chunk_size(config, 100, 1) == 25  # a quarter of the worker's share
     monkeypatch.setattr(sweep_run, "TASK_STEPS", 5010)
-    assert chunk_size(config, 100, 1) == 10  # 5010 RK4 steps // 501 a rollout
+    assert chunk_size(config, 100, 1) == 10  # 5010 RK4 steps // 500 a rollout
     assert chunk_size(_config(chunk=3), 100, 1) == 3
     for bad in ({"chunk": "big"}, {"chunk": 0}, {"time_steps": "yes"}):
         with pytest.raises(SweepConfigError, match=next(iter(bad))):
@@ -245,7 +244,7 @@ def test_a_sweep_in_auto_chunks_gives_the_rows_of_one_rollout_a_chunk(tmp_path):
         run_sweep(config, tmp_path / str(chunk), workers=0, progress=False)
         tables.append(load_results(tmp_path / str(chunk)).drop_columns(["wall_time_s"]))
     assert tables[0].equals(tables[1])
-    assert json.loads(json.dumps(tables[0].column("status").to_pylist())).count("ok") == 8
+    assert tables[0].column("status").to_pylist().count("ok") == 8
 
 
 def test_a_rollout_the_python_loop_reruns_leaves_the_controller_as_that_run(paper_robot,

@@ -533,6 +533,13 @@ def _accel(work, dyn, q0, q1, q2, u0, u1, u2, t0, t1, t2):
     return a0, a1, a2, OK if det != 0.0 else DIVERGED
 
 
+@njit(cache=True, inline="always")
+def _torque(m00, m01, m02, m11, m12, m22, h0, h1, h2, a0, a1, a2):
+    """tau = M_hat q'' + h_hat [N m] from the upper triangle of the symmetric M_hat."""
+    return (m00 * a0 + m01 * a1 + m02 * a2 + h0, m01 * a0 + m11 * a1 + m12 * a2 + h1,
+            m02 * a0 + m12 * a1 + m22 * a2 + h2)
+
+
 @njit(cache=True)
 def _law_accel(law, gains, kp, kv, e, de, ddq, j):
     """Commanded q''_j [rad/s^2] of joint j, with the operations of the numpy `_command`s."""
@@ -579,9 +586,7 @@ def closed_loop_kernel(work_p, dyn_p, work_m, dyn_m, state, ref_q, ref_dq, ref_d
         a0 = _law_accel(law, gains, kp0, kv0, e0, d0, ref_ddq[k, 0], 0)
         a1 = _law_accel(law, gains, kp1, kv1, e1, d1, ref_ddq[k, 1], 1)
         a2 = _law_accel(law, gains, kp2, kv2, e2, d2, ref_ddq[k, 2], 2)
-        f0 = m00 * a0 + m01 * a1 + m02 * a2 + h0
-        f1 = m01 * a0 + m11 * a1 + m12 * a2 + h1
-        f2 = m02 * a0 + m12 * a1 + m22 * a2 + h2
+        f0, f1, f2 = _torque(m00, m01, m02, m11, m12, m22, h0, h1, h2, a0, a1, a2)
         if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2)):
             return DIVERGED, k
         out_q[k, 0], out_q[k, 1], out_q[k, 2] = q0, q1, q2
@@ -748,10 +753,8 @@ def inverse_dynamics_kernel(work, q_active, dq_active, ddq_active, pose_guess, o
         work, q_active, dq_active, pose_guess)
     if status != OK:
         return status
-    a0, a1, a2 = ddq_active[0], ddq_active[1], ddq_active[2]
-    out[0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
-    out[1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
-    out[2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
+    out[0], out[1], out[2] = _torque(m00, m01, m02, m11, m12, m22, h0, h1, h2,
+                                     ddq_active[0], ddq_active[1], ddq_active[2])
     if not (math.isfinite(out[0]) and math.isfinite(out[1]) and math.isfinite(out[2])):
         return OUTPUT_OVERFLOW
     return OK
@@ -783,9 +786,8 @@ def law_kernel(work, q_active, dq_active, pose_guess, q_d, dq_d, ddq_d, law, gai
                     dq_d[1] - dq_active[1], ddq_d[1], 1)
     a2 = _law_accel(law, gains, gains[KP + 2], gains[KV + 2], q_d[2] - q_active[2],
                     dq_d[2] - dq_active[2], ddq_d[2], 2)
-    out[0, 0] = m00 * a0 + m01 * a1 + m02 * a2 + h0
-    out[0, 1] = m01 * a0 + m11 * a1 + m12 * a2 + h1
-    out[0, 2] = m02 * a0 + m12 * a1 + m22 * a2 + h2
+    out[0, 0], out[0, 1], out[0, 2] = _torque(m00, m01, m02, m11, m12, m22, h0, h1, h2,
+                                              a0, a1, a2)
     out[1, 0], out[1, 1], out[1, 2] = work[W_Q], work[W_Q + 1], work[W_Q + 2]
     if not (math.isfinite(out[0, 0]) and math.isfinite(out[0, 1])
             and math.isfinite(out[0, 2])):

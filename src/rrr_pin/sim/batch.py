@@ -31,7 +31,9 @@ from .result import SimulationResult
 from .simulation import (
     CompiledLoopUnavailable,
     compiled_error,
+    compiled_logs,
     compiled_loop_unavailable,
+    compiled_start,
     prepare_run,
     result_of,
     run_info,
@@ -144,16 +146,18 @@ def _outcome(index, run, progress=None, fraction=1.0):
 
 _OPTIONS = set(inspect.signature(simulate).parameters) - {
     "plant", "controller", "trajectory", "seed", "initial_error", "time_steps", "progress"}
-_PREPARE_KEYS = ("duration", "control_rate", "substeps", "disturbance", "torque_limit")
-_DEFAULTS = {"duration": None, "control_rate": 1000.0, "substeps": 1, "disturbance": None,
-             "torque_limit": None}
+_PREPARE_DEFAULTS = {name: parameter.default
+                     for name, parameter in inspect.signature(simulate).parameters.items()
+                     if name in ("duration", "control_rate", "substeps", "disturbance",
+                                 "torque_limit")}
+"""The options `prepare_run` takes, with `simulate`'s defaults."""
 
 
 def _compiled_many(plant, controller, trajectory, points, progress, options) -> list:
     """`simulate_many` on the compiled loop: prepare every point as `simulate` does, run
     them in `closed_loop_batch`, and build each result (a rollout that stopped on a status
     the Python loop reports is re-run there, as `simulate` does, for its error)."""
-    settings = {k: options.get(k, _DEFAULTS[k]) for k in _PREPARE_KEYS}
+    settings = {k: options.get(k, default) for k, default in _PREPARE_DEFAULTS.items()}
     outcomes: list = [None] * len(points)
     runs, law_vectors, states = {}, [], []
     shared = None
@@ -164,11 +168,12 @@ def _compiled_many(plant, controller, trajectory, points, progress, options) -> 
             outcomes[i] = run
             continue
         run.seed = int(seed)
-        shared = run.ref  # the first run's: one reference for the batch
+        shared = run.ref if shared is None else shared  # one reference for the batch
         controller.reset(run.pose0)
         runs[i] = run
-        law_vectors.append(controller.law_vector_for(run.dt_control))
-        states.append(np.concatenate([run.q0, run.dq0, run.pose0, controller.pose]))
+        law_vector, state = compiled_start(controller, run)
+        law_vectors.append(law_vector)
+        states.append(state)
     if not runs:
         return outcomes
     first = next(iter(runs.values()))
@@ -193,8 +198,7 @@ def _compiled_many(plant, controller, trajectory, points, progress, options) -> 
                 **{**options, "compiled": False}))
         else:
             outcomes[i] = result_of(run, {
-                "q_a": logs[0][j], "dq_a": logs[1][j], "tau": logs[2][j], "pose": logs[3][j],
-                "gains": {"kp": logs[4][j], "kv": logs[5][j]}, "step_time": nan_steps.copy(),
+                **compiled_logs([log[j] for log in logs]), "step_time": nan_steps.copy(),
             }, run_info(plant, controller, trajectory, settings["disturbance"], run.seed,
                         settings["control_rate"], run.substeps, True, True, run,
                         run.torque_limit, "stop", options.get("sensors"), {}))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 from ..control import CONTROLLERS
 from ..errors import InvalidInput, InvalidType, as_scalar
@@ -90,6 +91,15 @@ class Scenario:
         """The name, or a label made of the trajectory, disturbance and errors."""
         return self.name or (f"{self.trajectory}-{self.disturbance}"
                              f"-err{self.model_error:+g}-init{self.initial_error:g}")
+
+    @property
+    def rk4_steps(self) -> int:
+        """RK4 steps of the run: its control periods (duration, or the trajectory's own,
+        x control rate) x substeps."""
+        if self.duration is not None:
+            return round(self.duration * self.control_rate) * self.substeps
+        path: Any = TRAJECTORIES[self.trajectory]()
+        return round(path.duration * self.control_rate) * self.substeps
 
     @property
     def sensors(self) -> SensorModel | None:

@@ -277,8 +277,7 @@ def _compiled_loop(plant, controller, run: RunSetup, progress=None) -> dict | No
     """The compiled loop's logs, or None when it stopped early on a status the Python loop
     reports (it then runs and raises the error with its time); `compiled_error`s are
     raised here. Leaves the controller as the Python loop does."""
-    law_vector = controller.law_vector_for(run.dt_control)
-    state = np.concatenate([run.q0, run.dq0, run.pose0, controller.pose])
+    law_vector, state = compiled_start(controller, run)
     status, k, logs, model_pose = closed_loop(
         fast_terms_of(plant), fast_terms_of(controller.model), controller.compiled_law,
         law_vector, run.ref, state, run.disturbance, run.dt_control / run.substeps,
@@ -290,9 +289,21 @@ def _compiled_loop(plant, controller, run: RunSetup, progress=None) -> dict | No
         controller.adopt_compiled_state(law_vector, model_pose)
         raise error
     controller.adopt_compiled_state(law_vector, model_pose)
-    out = dict(zip(("q_a", "dq_a", "tau", "pose"), logs[:4], strict=True))
-    out["gains"] = {"kp": logs[4], "kv": logs[5]}
-    return out
+    return compiled_logs(logs)
+
+
+def compiled_start(controller, run: RunSetup) -> tuple[np.ndarray, np.ndarray]:
+    """(law vector, state (12,)) the compiled loop starts `run` from, `controller` reset
+    to the run's start pose: q0, dq0, the plant's and the model's poses."""
+    return (controller.law_vector_for(run.dt_control),
+            np.concatenate([run.q0, run.dq0, run.pose0, controller.pose]))
+
+
+def compiled_logs(logs) -> dict:
+    """The compiled loop's (q_a, dq_a, tau, pose, kp, kv) logs as the loops' log dict
+    (without step_time)."""
+    return {"q_a": logs[0], "dq_a": logs[1], "tau": logs[2], "pose": logs[3],
+            "gains": {"kp": logs[4], "kv": logs[5]}}
 
 
 def _time_compiled_steps(controller, logs, ref):

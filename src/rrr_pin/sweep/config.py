@@ -41,9 +41,12 @@ from .plan import SweepPlan, design, expand, variant_count, variants
 
 __all__ = ["SWEEP_KEYS", "SweepConfig", "SweepConfigError", "scalar_field"]
 
+ROLLOUT_TIMEOUT_S = 600.0
+"""Default [sweep].rollout_timeout [s]."""
 SWEEP_KEYS = {"name": "", "design": "grid", "controllers": None, "seeds": 1,
               "torque_limit": None, "chunk": "auto", "flush_rows": 100, "flush_seconds": 10.0,
-              "max_rollouts": 100_000, "rollout_timeout": 600.0, "time_steps": False}
+              "max_rollouts": 100_000, "rollout_timeout": ROLLOUT_TIMEOUT_S,
+              "time_steps": False}
 """[sweep] keys and their defaults (controllers is required; no torque limit by default)."""
 DESIGN_KEYS = ("design", "controllers", "seeds", "torque_limit")
 """[sweep] keys that change which rollouts the design holds (the others only how it runs)."""

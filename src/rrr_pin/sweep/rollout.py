@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import RrrPinError
 from ..sim.metrics import TRACKING_METRICS
+from .config import ROLLOUT_TIMEOUT_S
 
 METRIC_COLUMNS = TRACKING_METRICS[:8]
 """Metrics of `rrr_pin.sim.metrics.tracking_metrics` kept per row (null when the rollout
@@ -141,7 +142,7 @@ def _finish_row(row, outcome) -> dict:
 
 
 def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit,
-                timeout_s: float = 600.0, *, cache: bool = True,
+                timeout_s: float = ROLLOUT_TIMEOUT_S, *, cache: bool = True,
                 time_steps: bool = False) -> dict:
     """Simulate one scenario dict and return its row (`SCHEMA` columns); a rollout that runs
     past `timeout_s` [s] of wall time stops at its next progress report (status "timeout").
@@ -151,6 +152,11 @@ def run_rollout(index: int, key: str, variant: str, scenario: dict, torque_limit
     step-time columns are null without).
     """
     spec, row = _start_row(index, key, variant, scenario, torque_limit)
+    return _run_alone(spec, row, timeout_s, cache, time_steps)
+
+
+def _run_alone(spec, row: dict, timeout_s: float, cache: bool, time_steps: bool) -> dict:
+    """Fill `row` by simulating `spec` on its own, under the wall-time limit `timeout_s`."""
     started = time.perf_counter()
     outcome: dict | BaseException
     try:
@@ -175,20 +181,17 @@ def run_rollouts(items, *, time_steps: bool = False) -> list[dict]:
     Rollouts that differ only in seed and initial error, and each fit in one kernel call,
     run as one `sim.batch.simulate_many` batch (one compiled call for many of them: the
     numbers of `run_rollout` bit for bit; a row's wall time is its share of the batch's);
-    the others, and all of them with `time_steps`, run one by one through `run_rollout`.
+    the others, and all of them with `time_steps`, run one by one, as `run_rollout` does.
     """
     from ..fast.loop import CHUNK_SUBSTEPS
 
     rows: list = [None] * len(items)
     groups: dict = {}
     for i, item in enumerate(items):
-        timeout_s = item[5] if len(item) > 5 else 600.0
+        timeout_s = item[5] if len(item) > 5 else ROLLOUT_TIMEOUT_S
         spec, row = _start_row(*item[:5])
-        steps = None if spec.duration is None else \
-            (spec.duration * spec.control_rate + 1) * spec.substeps
-        if (time_steps or timeout_s < BATCH_MIN_TIMEOUT or steps is None
-                or steps > CHUNK_SUBSTEPS):
-            rows[i] = run_rollout(*item, time_steps=time_steps)
+        if time_steps or timeout_s < BATCH_MIN_TIMEOUT or spec.rk4_steps > CHUNK_SUBSTEPS:
+            rows[i] = _run_alone(spec, row, timeout_s, True, time_steps)
             continue
         shared = {k: v for k, v in item[3].items() if k not in ("seed", "initial_error")}
         groups.setdefault(json.dumps([shared, item[4]], sort_keys=True),

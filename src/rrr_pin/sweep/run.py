@@ -210,14 +210,9 @@ def chunk_size(config: SweepConfig, rollouts: int, workers: int) -> int:
         return int(chunk)
     if not rollouts:
         return 1
-    from typing import Any
+    from ..sim.scenario import Scenario
 
-    from ..sim.scenario import TRAJECTORIES, Scenario
-
-    spec = Scenario(**next(iter(config.plan)).scenario)
-    path: Any = TRAJECTORIES[spec.trajectory]()
-    duration = spec.duration or path.duration
-    steps = (duration * spec.control_rate + 1) * spec.substeps
+    steps = Scenario(**next(iter(config.plan)).scenario).rk4_steps
     return max(1, min(int(TASK_STEPS // steps), -(-rollouts // (4 * workers))))
 
 
